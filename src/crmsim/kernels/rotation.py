@@ -1,0 +1,176 @@
+"""3x3 rotation helpers for numba kernels (no BLAS: small hand-written loops).
+
+Conventions (DESIGN section 2): C_a^b maps a-coordinates to b-coordinates.
+R_x, R_y, R_z are the right-handed elementary rotations; the projectile
+attitude is C_b^n = R_z(psi) R_x(theta) R_y(gamma) with n = ENU, yaw psi
+positive counter-clockwise seen from above, pitch theta nose up, roll gamma
+about the forward axis Y_b.
+"""
+import math
+
+import numpy as np
+
+from .._jit import njit
+
+
+@njit
+def mat_mul(A, B, out):
+    """out = A @ B (out must not alias A or B)."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+
+
+@njit
+def mat_mul_tn(A, B, out):
+    """out = A.T @ B."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[0, i] * B[0, j] + A[1, i] * B[1, j] + A[2, i] * B[2, j]
+
+
+@njit
+def mat_mul_nt(A, B, out):
+    """out = A @ B.T."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[j, 0] + A[i, 1] * B[j, 1] + A[i, 2] * B[j, 2]
+
+
+@njit
+def mat_vec(A, v, out):
+    """out = A @ v."""
+    x, y, z = v[0], v[1], v[2]
+    out[0] = A[0, 0] * x + A[0, 1] * y + A[0, 2] * z
+    out[1] = A[1, 0] * x + A[1, 1] * y + A[1, 2] * z
+    out[2] = A[2, 0] * x + A[2, 1] * y + A[2, 2] * z
+
+
+@njit
+def mat_t_vec(A, v, out):
+    """out = A.T @ v."""
+    x, y, z = v[0], v[1], v[2]
+    out[0] = A[0, 0] * x + A[1, 0] * y + A[2, 0] * z
+    out[1] = A[0, 1] * x + A[1, 1] * y + A[2, 1] * z
+    out[2] = A[0, 2] * x + A[1, 2] * y + A[2, 2] * z
+
+
+@njit
+def cross(a, b, out):
+    """out = a x b (out must not alias a or b)."""
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+@njit
+def euler_to_dcm(theta, gamma, psi, C):
+    """C_b^n = R_z(psi) R_x(theta) R_y(gamma) (pitch theta, roll gamma, yaw psi; rad)."""
+    ct, st = math.cos(theta), math.sin(theta)
+    cg, sg = math.cos(gamma), math.sin(gamma)
+    cp, sp = math.cos(psi), math.sin(psi)
+    C[0, 0] = cp * cg - sp * st * sg
+    C[0, 1] = -sp * ct
+    C[0, 2] = cp * sg + sp * st * cg
+    C[1, 0] = sp * cg + cp * st * sg
+    C[1, 1] = cp * ct
+    C[1, 2] = sp * sg - cp * st * cg
+    C[2, 0] = -ct * sg
+    C[2, 1] = st
+    C[2, 2] = ct * cg
+
+
+@njit
+def dcm_to_euler(C, out):
+    """Inverse of euler_to_dcm: out = (theta, gamma, psi) in rad."""
+    s = C[2, 1]
+    if s > 1.0:
+        s = 1.0
+    elif s < -1.0:
+        s = -1.0
+    out[0] = math.asin(s)
+    out[1] = math.atan2(-C[2, 0], C[2, 2])
+    out[2] = math.atan2(-C[0, 1], C[1, 1])
+
+
+@njit
+def platform_dcm(alpha, beta, C):
+    """C_S2^b = R_y(alpha) R_x(beta): platform A about Y_b, then B about X_S1 (rad)."""
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    cb, sb = math.cos(beta), math.sin(beta)
+    C[0, 0] = ca
+    C[0, 1] = sa * sb
+    C[0, 2] = sa * cb
+    C[1, 0] = 0.0
+    C[1, 1] = cb
+    C[1, 2] = -sb
+    C[2, 0] = -sa
+    C[2, 1] = ca * sb
+    C[2, 2] = ca * cb
+
+
+@njit
+def rotvec_to_dcm(phi, C):
+    """C = exp([phi x]) (Rodrigues, exact; series near zero)."""
+    x, y, z = phi[0], phi[1], phi[2]
+    t2 = x * x + y * y + z * z
+    if t2 < 1e-8:
+        a = 1.0 - t2 / 6.0 + t2 * t2 / 120.0
+        b = 0.5 - t2 / 24.0 + t2 * t2 / 720.0
+    else:
+        t = math.sqrt(t2)
+        a = math.sin(t) / t
+        b = (1.0 - math.cos(t)) / t2
+    C[0, 0] = 1.0 - b * (y * y + z * z)
+    C[1, 1] = 1.0 - b * (x * x + z * z)
+    C[2, 2] = 1.0 - b * (x * x + y * y)
+    C[0, 1] = -a * z + b * x * y
+    C[1, 0] = a * z + b * x * y
+    C[0, 2] = a * y + b * x * z
+    C[2, 0] = -a * y + b * x * z
+    C[1, 2] = -a * x + b * y * z
+    C[2, 1] = a * x + b * y * z
+
+
+@njit
+def dcm_to_rotvec(E, out):
+    """out = log(E) as a rotation vector (E = exp([out x])), exact for angles < pi."""
+    tr = E[0, 0] + E[1, 1] + E[2, 2]
+    c = 0.5 * (tr - 1.0)
+    vx = 0.5 * (E[2, 1] - E[1, 2])
+    vy = 0.5 * (E[0, 2] - E[2, 0])
+    vz = 0.5 * (E[1, 0] - E[0, 1])
+    s = math.sqrt(vx * vx + vy * vy + vz * vz)
+    if s < 1e-7:
+        # theta/sin(theta) ~ 1 + theta^2/6 with theta ~ s
+        f = 1.0 + s * s / 6.0
+    else:
+        if c > 1.0:
+            c = 1.0
+        elif c < -1.0:
+            c = -1.0
+        f = math.atan2(s, c) / s
+    out[0] = f * vx
+    out[1] = f * vy
+    out[2] = f * vz
+
+
+@njit
+def orthonormalize(C, tmp, tmp2):
+    """One symmetric (Bjorck) step C <- 1.5 C - 0.5 C C^T C (tmp, tmp2: 3x3 scratch)."""
+    mat_mul_nt(C, C, tmp)
+    mat_mul(tmp, C, tmp2)
+    for i in range(3):
+        for j in range(3):
+            C[i, j] = 1.5 * C[i, j] - 0.5 * tmp2[i, j]
+
+
+@njit
+def wrap_pi(x):
+    """Wrap an angle to (-pi, pi]."""
+    if -math.pi < x <= math.pi:
+        return x
+    y = x - 2.0 * math.pi * math.floor((x + math.pi) / (2.0 * math.pi))
+    if y <= -math.pi:
+        y += 2.0 * math.pi
+    return y

@@ -1,0 +1,419 @@
+"""True motion and exact IMU increments (numba).
+
+The truth is built from kinematics, never from the navigation algorithm:
+
+* segment trajectories: Euler angles and forward speed are piecewise linear in
+  time (closed form); velocity is speed along the forward axis Y_b (zero angle
+  of attack and sideslip); position comes from a 4th-order Runge-Kutta
+  integration of the geodetic position equations with that analytic velocity;
+* ballistic flight: a point mass with drag in a standard atmosphere, integrated
+  with RK4 at the sample interval; attitude along the velocity; roll from a
+  linearly decaying spin.
+
+IMU increments are the integrals over each sample interval of the inertial
+angular rate and of the specific force resolved in the moving IMU frame S2,
+as a real IMU outputs them: 3-point Gauss-Legendre quadrature per interval,
+split at segment boundaries so that every piece is smooth.
+
+Array layouts (k = sample index, t_k = k*h):
+  att[k] = (pitch theta, roll gamma, yaw psi) of C_b^n (rad)
+  vel[k] = V^n ENU (m/s);  pos[k] = (lat rad, lon rad, h m)
+  enc[k] = (alpha, beta) platform angles A and B (rad)
+  dth[k], dv[k] = increments over [t_k, t_{k+1}] in S2 (rad, m/s)
+"""
+import math
+
+import numpy as np
+
+from .._jit import njit
+from .geo import EARTH_SIMPLIFIED, gravity, position_rates, radii, rates
+from .rotation import euler_to_dcm, mat_t_vec, platform_dcm
+
+KIND_SEGMENTS = 0
+KIND_BALLISTIC = 1
+
+# Ballistic parameter vector layout
+BP_MASS = 0          # kg
+BP_CDS = 1           # drag coefficient x reference area (m^2)
+BP_P_REF = 2         # air pressure at h_ref (Pa)
+BP_T_REF = 3         # air temperature at h_ref (K)
+BP_H_REF = 4         # reference height (m)
+BP_SPIN0 = 5         # initial roll rate (rad/s)
+BP_SPIN_DECAY = 6    # roll-rate decay (rad/s^2)
+BP_GAMMA0 = 7        # initial roll angle (rad)
+BP_DRAG_ON = 8       # 1.0 drag on, 0.0 vacuum
+N_BP = 9
+
+_LAPSE = 0.0065        # K/m, ISA troposphere
+_R_AIR = 287.05287     # J/(kg K)
+_G_ISA = 9.80665
+_ISA_EXP = _G_ISA / (_R_AIR * _LAPSE)
+
+# Gauss-Legendre 3-point nodes and weights on [-1, 1]
+_GL_X = np.array([-math.sqrt(0.6), 0.0, math.sqrt(0.6)])
+_GL_W = np.array([5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0])
+
+
+@njit
+def air_density(h, bp):
+    """ISA troposphere referenced to (p_ref, T_ref) at h_ref (kg/m^3)."""
+    T = bp[BP_T_REF] - _LAPSE * (h - bp[BP_H_REF])
+    if T < 150.0:
+        T = 150.0
+    p = bp[BP_P_REF] * (T / bp[BP_T_REF]) ** _ISA_EXP
+    return p / (_R_AIR * T)
+
+
+@njit
+def ballistic_accel(V, lat, h, model, bp, out):
+    """dV^n/dt of the drag point mass: drag - (2 w_ie + w_en) x V + g^n (m/s^2, ENU)."""
+    w_ie = np.empty(3)
+    w_en = np.empty(3)
+    rates(lat, h, V[0], V[1], model, w_ie, w_en)
+    speed = math.sqrt(V[0] * V[0] + V[1] * V[1] + V[2] * V[2])
+    k = 0.0
+    if bp[BP_DRAG_ON] > 0.0 and speed > 0.0:
+        k = 0.5 * air_density(h, bp) * speed * bp[BP_CDS] / bp[BP_MASS]
+    wx = 2.0 * w_ie[0] + w_en[0]
+    wy = 2.0 * w_ie[1] + w_en[1]
+    wz = 2.0 * w_ie[2] + w_en[2]
+    g = gravity(lat, h, model)
+    out[0] = -k * V[0] - (wy * V[2] - wz * V[1])
+    out[1] = -k * V[1] - (wz * V[0] - wx * V[2])
+    out[2] = -k * V[2] - (wx * V[1] - wy * V[0]) - g
+
+
+@njit
+def _ballistic_deriv(y, model, bp, dy):
+    """y = (vE, vN, vU, lat, lon, h)."""
+    acc = np.empty(3)
+    ballistic_accel(y[0:3], y[3], y[5], model, bp, acc)
+    dlat, dlon, dh = position_rates(y[3], y[5], y[0], y[1], y[2])
+    dy[0] = acc[0]
+    dy[1] = acc[1]
+    dy[2] = acc[2]
+    dy[3] = dlat
+    dy[4] = dlon
+    dy[5] = dh
+
+
+@njit
+def ballistic_integrate(V0, pos0, h, n_max, model, bp, vel, pos):
+    """RK4 flight from (V0, pos0) with step h, stored at samples 0..n.
+
+    Stops at the last sample before the projectile descends through its launch
+    height, or at n_max samples.  Returns (n, t_impact): n samples stored
+    after the initial one, and the interpolated time of the crossing (s; -1 if
+    it did not fall back within n_max).
+    """
+    y = np.empty(6)
+    k1 = np.empty(6)
+    k2 = np.empty(6)
+    k3 = np.empty(6)
+    k4 = np.empty(6)
+    tmp = np.empty(6)
+    y[0:3] = V0
+    y[3:6] = pos0
+    vel[0, :] = V0
+    pos[0, :] = pos0
+    h0 = pos0[2]
+    for k in range(n_max):
+        _ballistic_deriv(y, model, bp, k1)
+        for i in range(6):
+            tmp[i] = y[i] + 0.5 * h * k1[i]
+        _ballistic_deriv(tmp, model, bp, k2)
+        for i in range(6):
+            tmp[i] = y[i] + 0.5 * h * k2[i]
+        _ballistic_deriv(tmp, model, bp, k3)
+        for i in range(6):
+            tmp[i] = y[i] + h * k3[i]
+        _ballistic_deriv(tmp, model, bp, k4)
+        hprev = y[5]
+        for i in range(6):
+            tmp[i] = y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        if tmp[2] < 0.0 and tmp[5] < h0:
+            # linear interpolation of the crossing inside this step
+            frac = (hprev - h0) / (hprev - tmp[5])
+            return k, (k + frac) * h
+        for i in range(6):
+            y[i] = tmp[i]
+        vel[k + 1, :] = y[0:3]
+        pos[k + 1, :] = y[3:6]
+    return n_max, -1.0
+
+
+@njit
+def _segment_index(seg_t0, t):
+    n = seg_t0.shape[0] - 1
+    i = np.searchsorted(seg_t0, t, side="right") - 1
+    if i < 0:
+        i = 0
+    if i > n - 1:
+        i = n - 1
+    return i
+
+
+@njit
+def segment_motion(t, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vdot):
+    """Closed-form motion of a segment trajectory at time t.
+
+    euler = (theta, gamma, psi), erate their time derivatives (rad, rad/s),
+    V = speed * forward axis (ENU m/s), Vdot its derivative (m/s^2).
+    """
+    i = _segment_index(seg_t0, t)
+    tau = t - seg_t0[i]
+    for j in range(3):
+        erate[j] = seg_rate[i, j]
+        euler[j] = seg_att0[i, j] + seg_rate[i, j] * tau
+    a = seg_a[i]
+    v = seg_v0[i] + a * tau
+    th, ps = euler[0], euler[2]
+    dth, dps = erate[0], erate[2]
+    ct, st = math.cos(th), math.sin(th)
+    cp, sp = math.cos(ps), math.sin(ps)
+    ux, uy, uz = -sp * ct, cp * ct, st
+    V[0] = v * ux
+    V[1] = v * uy
+    V[2] = v * uz
+    Vdot[0] = a * ux + v * (-cp * ct * dps + sp * st * dth)
+    Vdot[1] = a * uy + v * (-sp * ct * dps - cp * st * dth)
+    Vdot[2] = a * uz + v * (ct * dth)
+
+
+@njit
+def _hermite(p0, p1, d0, d1, h, s):
+    s2 = s * s
+    s3 = s2 * s
+    return ((2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * h * d0
+            + (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * h * d1)
+
+
+@njit
+def segment_positions(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, pos0, h, n, pos):
+    """RK4 integration of (lat, lon, h) with the analytic segment velocity.
+
+    Each sample interval is split at the segment boundaries ``bnd`` (sorted) so
+    that every RK4 step sees smooth motion.
+    """
+    euler = np.empty(3)
+    erate = np.empty(3)
+    V = np.empty(3)
+    Vd = np.empty(3)
+    y = np.empty(3)
+    y[:] = pos0
+    pos[0, :] = pos0
+    ib = 0
+    nb = bnd.shape[0]
+    k1 = np.empty(3)
+    k2 = np.empty(3)
+    k3 = np.empty(3)
+    k4 = np.empty(3)
+    for k in range(n):
+        ta = k * h
+        tb = (k + 1) * h
+        while ib < nb and bnd[ib] <= ta:
+            ib += 1
+        t0 = ta
+        j = ib
+        while True:
+            t1 = tb
+            if j < nb and bnd[j] < tb:
+                t1 = bnd[j]
+            dt = t1 - t0
+            if dt > 0.0:
+                segment_motion(t0, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vd)
+                k1[0], k1[1], k1[2] = position_rates(y[0], y[2], V[0], V[1], V[2])
+                tm = t0 + 0.5 * dt
+                segment_motion(tm, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vd)
+                k2[0], k2[1], k2[2] = position_rates(y[0] + 0.5 * dt * k1[0], y[2] + 0.5 * dt * k1[2], V[0], V[1], V[2])
+                k3[0], k3[1], k3[2] = position_rates(y[0] + 0.5 * dt * k2[0], y[2] + 0.5 * dt * k2[2], V[0], V[1], V[2])
+                segment_motion(t1, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vd)
+                k4[0], k4[1], k4[2] = position_rates(y[0] + dt * k3[0], y[2] + dt * k3[2], V[0], V[1], V[2])
+                for i in range(3):
+                    y[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            if t1 >= tb:
+                break
+            t0 = t1
+            j += 1
+        pos[k + 1, :] = y
+
+
+@njit
+def _ballistic_motion(t, k, s, h, vel, pos, model, bp, euler, erate, V, Vdot, latlon_h):
+    """Ballistic state at t = (k + s) h, inside sample interval k (Hermite in the stored RK4 states)."""
+    a0 = np.empty(3)
+    a1 = np.empty(3)
+    ballistic_accel(vel[k], pos[k, 0], pos[k, 2], model, bp, a0)
+    ballistic_accel(vel[k + 1], pos[k + 1, 0], pos[k + 1, 2], model, bp, a1)
+    for i in range(3):
+        V[i] = _hermite(vel[k, i], vel[k + 1, i], a0[i], a1[i], h, s)
+    dl0, _, dh0 = position_rates(pos[k, 0], pos[k, 2], vel[k, 0], vel[k, 1], vel[k, 2])
+    dl1, _, dh1 = position_rates(pos[k + 1, 0], pos[k + 1, 2], vel[k + 1, 0], vel[k + 1, 1], vel[k + 1, 2])
+    lat = _hermite(pos[k, 0], pos[k + 1, 0], dl0, dl1, h, s)
+    hh = _hermite(pos[k, 2], pos[k + 1, 2], dh0, dh1, h, s)
+    latlon_h[0] = lat
+    latlon_h[1] = hh
+    # the acceleration at the node is the physics evaluated at the node state
+    ballistic_accel(V, lat, hh, model, bp, Vdot)
+    _velocity_attitude(t, V, Vdot, bp, euler, erate)
+
+
+@njit
+def _velocity_attitude(t, V, Vdot, bp, euler, erate):
+    """Attitude along the velocity (zero angle of attack) and its rates; roll from the spin law."""
+    vh2 = V[0] * V[0] + V[1] * V[1]
+    vh = math.sqrt(vh2)
+    v2 = vh2 + V[2] * V[2]
+    euler[0] = math.atan2(V[2], vh)
+    euler[2] = math.atan2(-V[0], V[1])
+    vhdot = (V[0] * Vdot[0] + V[1] * Vdot[1]) / vh
+    erate[0] = (vh * Vdot[2] - V[2] * vhdot) / v2
+    erate[2] = (V[0] * Vdot[1] - V[1] * Vdot[0]) / vh2
+    p0 = bp[BP_SPIN0]
+    c = bp[BP_SPIN_DECAY]
+    euler[1] = bp[BP_GAMMA0] + p0 * t - 0.5 * c * t * t
+    erate[1] = p0 - c * t
+
+
+@njit
+def _sensor_at(t, euler, erate, V, Vdot, lat, hh, model, omega_r1, omega_r2, alpha0, beta0, gamma0,
+               decoupled, w_s, f_s):
+    """Inertial rate and specific force in S2 at one instant (rad/s, m/s^2)."""
+    Cbn = np.empty((3, 3))
+    Csb = np.empty((3, 3))
+    w_ie = np.empty(3)
+    w_en = np.empty(3)
+    tmp = np.empty(3)
+    wb = np.empty(3)
+    fb = np.empty(3)
+    euler_to_dcm(euler[0], euler[1], euler[2], Cbn)
+    th, ga = euler[0], euler[1]
+    dth, dga, dps = erate[0], erate[1], erate[2]
+    ct, st = math.cos(th), math.sin(th)
+    cg, sg = math.cos(ga), math.sin(ga)
+    # omega_nb^b for C_b^n = Rz(psi) Rx(theta) Ry(gamma)
+    wb[0] = cg * dth - sg * ct * dps
+    wb[1] = dga + st * dps
+    wb[2] = sg * dth + cg * ct * dps
+    rates(lat, hh, V[0], V[1], model, w_ie, w_en)
+    for i in range(3):
+        tmp[i] = w_ie[i] + w_en[i]
+    win_b = np.empty(3)
+    mat_t_vec(Cbn, tmp, win_b)
+    for i in range(3):
+        wb[i] += win_b[i]
+    # specific force f^n = dV/dt + (2 w_ie + w_en) x V - g^n,  g^n = (0, 0, -g)
+    wx = 2.0 * w_ie[0] + w_en[0]
+    wy = 2.0 * w_ie[1] + w_en[1]
+    wz = 2.0 * w_ie[2] + w_en[2]
+    fn = np.empty(3)
+    fn[0] = Vdot[0] + (wy * V[2] - wz * V[1])
+    fn[1] = Vdot[1] + (wz * V[0] - wx * V[2])
+    fn[2] = Vdot[2] + (wx * V[1] - wy * V[0]) + gravity(lat, hh, model)
+    mat_t_vec(Cbn, fn, fb)
+    # platform angles and rates
+    if decoupled:
+        alpha = alpha0 + omega_r1 * t - (euler[1] - gamma0)
+        dalpha = omega_r1 - dga
+    else:
+        alpha = alpha0 + omega_r1 * t
+        dalpha = omega_r1
+    beta = beta0 + omega_r2 * t
+    platform_dcm(alpha, beta, Csb)
+    mat_t_vec(Csb, wb, w_s)
+    mat_t_vec(Csb, fb, f_s)
+    cb, sb = math.cos(beta), math.sin(beta)
+    w_s[0] += omega_r2
+    w_s[1] += dalpha * cb
+    w_s[2] -= dalpha * sb
+
+
+@njit
+def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos0, h, n, model,
+                   omega_r1, omega_r2, alpha0, beta0, decoupled, att, vel, pos, enc, dth, dv):
+    """Fill the truth arrays for n sample intervals (n+1 samples).
+
+    For KIND_BALLISTIC, ``vel`` and ``pos`` must already hold the RK4 flight
+    (see ballistic_integrate); for KIND_SEGMENTS they are computed here.
+    """
+    euler = np.empty(3)
+    erate = np.empty(3)
+    V = np.empty(3)
+    Vd = np.empty(3)
+    w_s = np.empty(3)
+    f_s = np.empty(3)
+    lh = np.empty(2)
+    gamma0 = 0.0
+    if kind == KIND_SEGMENTS:
+        segment_positions(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, pos0, h, n, pos)
+        gamma0 = seg_att0[0, 1]
+    else:
+        gamma0 = bp[BP_GAMMA0]
+    # states at the samples
+    for k in range(n + 1):
+        t = k * h
+        if kind == KIND_SEGMENTS:
+            segment_motion(t, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vd)
+            vel[k, :] = V
+        else:
+            ballistic_accel(vel[k], pos[k, 0], pos[k, 2], model, bp, Vd)
+            _velocity_attitude(t, vel[k], Vd, bp, euler, erate)
+        att[k, :] = euler
+        if decoupled:
+            enc[k, 0] = alpha0 + omega_r1 * t - (euler[1] - gamma0)
+        else:
+            enc[k, 0] = alpha0 + omega_r1 * t
+        enc[k, 1] = beta0 + omega_r2 * t
+    # increments
+    ib = 0
+    nb = bnd.shape[0]
+    for k in range(n):
+        ta = k * h
+        tb = (k + 1) * h
+        while ib < nb and bnd[ib] <= ta:
+            ib += 1
+        sth0 = 0.0
+        sth1 = 0.0
+        sth2 = 0.0
+        sv0 = 0.0
+        sv1 = 0.0
+        sv2 = 0.0
+        t0 = ta
+        j = ib
+        while True:
+            t1 = tb
+            if kind == KIND_SEGMENTS and j < nb and bnd[j] < tb:
+                t1 = bnd[j]
+            half = 0.5 * (t1 - t0)
+            mid = 0.5 * (t1 + t0)
+            if half > 0.0:
+                for q in range(3):
+                    t = mid + half * _GL_X[q]
+                    s = (t - ta) / h
+                    if kind == KIND_SEGMENTS:
+                        segment_motion(t, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vd)
+                        rm0 = position_rates(pos[k, 0], pos[k, 2], vel[k, 0], vel[k, 1], vel[k, 2])
+                        rm1 = position_rates(pos[k + 1, 0], pos[k + 1, 2], vel[k + 1, 0], vel[k + 1, 1], vel[k + 1, 2])
+                        lh[0] = _hermite(pos[k, 0], pos[k + 1, 0], rm0[0], rm1[0], h, s)
+                        lh[1] = _hermite(pos[k, 2], pos[k + 1, 2], rm0[2], rm1[2], h, s)
+                    else:
+                        _ballistic_motion(t, k, s, h, vel, pos, model, bp, euler, erate, V, Vd, lh)
+                    _sensor_at(t, euler, erate, V, Vd, lh[0], lh[1], model, omega_r1, omega_r2,
+                               alpha0, beta0, gamma0, decoupled, w_s, f_s)
+                    w = half * _GL_W[q]
+                    sth0 += w * w_s[0]
+                    sth1 += w * w_s[1]
+                    sth2 += w * w_s[2]
+                    sv0 += w * f_s[0]
+                    sv1 += w * f_s[1]
+                    sv2 += w * f_s[2]
+            if t1 >= tb:
+                break
+            t0 = t1
+            j += 1
+        dth[k, 0] = sth0
+        dth[k, 1] = sth1
+        dth[k, 2] = sth2
+        dv[k, 0] = sv0
+        dv[k, 1] = sv1
+        dv[k, 2] = sv2

@@ -1,0 +1,42 @@
+"""Names and units of the per-run error statistics.
+
+Kernels hold errors in SI (rad, m/s, m) in the order of ``QUANTITIES``; at the
+output boundary each becomes ``<quantity>_<stat>_<unit>``, e.g.
+``roll_maxabs_deg``, ``phiN_final_rad``, ``vE_rms_mps``, ``ph_maxabs_m``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import units
+
+#: (name, output unit, factor from SI) in kernel order (kernels.ins Q_*)
+QUANTITIES = (
+    ("phiE", "rad", 1.0), ("phiN", "rad", 1.0), ("phiU", "rad", 1.0),
+    ("pitch", "deg", 1.0 / units.DEG), ("roll", "deg", 1.0 / units.DEG), ("yaw", "deg", 1.0 / units.DEG),
+    ("vE", "mps", 1.0), ("vN", "mps", 1.0), ("vU", "mps", 1.0), ("v3", "mps", 1.0),
+    ("pE", "m", 1.0), ("pN", "m", 1.0), ("pU", "m", 1.0), ("ph", "m", 1.0), ("p3", "m", 1.0),
+)
+STATS = ("final", "maxabs", "rms")
+
+#: Time-series column names (SI apart from the Euler errors, in degrees).
+TIMESERIES_COLUMNS = ("phi_E", "phi_N", "phi_U", "d_pitch", "d_roll", "d_yaw",
+                      "dv_E", "dv_N", "dv_U", "dv_3", "dp_E", "dp_N", "dp_U", "dp_h", "dp_3")
+
+
+def stat_columns() -> list[str]:
+    return [f"{q}_{s}_{u}" for q, u, _ in QUANTITIES for s in STATS]
+
+
+def stats_to_dict(stats: np.ndarray) -> dict:
+    """(NQ, 3) SI statistics -> {name_stat_unit: value}."""
+    out = {}
+    for i, (q, u, f) in enumerate(QUANTITIES):
+        for j, s in enumerate(STATS):
+            out[f"{q}_{s}_{u}"] = float(stats[i, j] * f)
+    return out
+
+
+def timeseries_scale() -> np.ndarray:
+    """Per-column factor from SI kernel values to the time-series units."""
+    return np.array([f for _, _, f in QUANTITIES])

@@ -1,0 +1,210 @@
+"""One run: truth for a (trajectory, scheme, rate), then navigation of one IMU draw.
+
+``build_truth`` is shared by every draw of a setting (the batch engine reuses
+it); ``navigate_draw`` corrupts the ideal increments with one draw's errors and
+navigates them; ``simulate`` does both for one run.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from . import earth, metrics, units
+from .errors import ConfigError, check_range
+from .imu import IDEAL, ImuDraw, ImuSpec, draw_imu
+from .kernels import ins as kins
+from .kernels import truth as ktruth
+from .platform import Scheme
+from .trajectory import Trajectory
+
+DEFAULT_RATE_HZ = 1000.0
+DEFAULT_DIVERGENCE_M = 1.0e6
+STATUS_NAMES = {kins.STATUS_OK: "ok", kins.STATUS_DIVERGED: "diverged"}
+
+
+@dataclass
+class Truth:
+    """True motion at the IMU samples and the exact (error-free) IMU increments.
+
+    att (n+1, 3): pitch, roll, yaw of C_b^n (rad); vel (n+1, 3) ENU m/s;
+    pos (n+1, 3): lat rad, lon rad, h m; enc (n+1, 2): alpha, beta (rad);
+    dth, dv (n, 3): increments over [t_k, t_k+1] in S2 (rad, m/s).
+    """
+
+    trajectory: Trajectory
+    scheme: Scheme
+    rate_hz: float
+    earth: str
+    att: np.ndarray
+    vel: np.ndarray
+    pos: np.ndarray
+    enc: np.ndarray
+    dth: np.ndarray
+    dv: np.ndarray
+    flight_time: float | None = None  # ballistic: time back at launch height (s)
+
+    @property
+    def h(self) -> float:
+        return 1.0 / self.rate_hz
+
+    @property
+    def n(self) -> int:
+        return self.dth.shape[0]
+
+    @property
+    def duration(self) -> float:
+        return self.n * self.h
+
+    @property
+    def t(self) -> np.ndarray:
+        return np.arange(self.n + 1) * self.h
+
+
+def _ballistic_params(tr: Trajectory) -> np.ndarray:
+    bp = np.zeros(ktruth.N_BP)
+    p = tr.projectile
+    bp[ktruth.BP_MASS] = p.mass
+    bp[ktruth.BP_CDS] = p.drag_coefficient * p.reference_area
+    bp[ktruth.BP_P_REF] = tr.pressure
+    bp[ktruth.BP_T_REF] = tr.temperature
+    bp[ktruth.BP_H_REF] = tr.start.h
+    bp[ktruth.BP_SPIN0] = p.spin
+    bp[ktruth.BP_SPIN_DECAY] = p.spin_decay
+    bp[ktruth.BP_GAMMA0] = tr.start.roll
+    bp[ktruth.BP_DRAG_ON] = 1.0 if tr.drag else 0.0
+    return bp
+
+
+def check_rate(rate_hz) -> float:
+    return check_range("rate", rate_hz, 0.0, 1e5, lo_open=True, unit="Hz")
+
+
+def build_truth(trajectory: Trajectory, scheme: Scheme, rate_hz: float = DEFAULT_RATE_HZ,
+                duration: float | None = None, earth_model: str = "full") -> Truth:
+    """Generate the truth and the exact IMU increments for one (trajectory, scheme, rate)."""
+    rate_hz = check_rate(rate_hz)
+    model = earth.model_flag(earth_model)
+    if duration is not None:
+        duration = check_range("duration", duration, 0.0, 1e5, lo_open=True, unit="s")
+    h = 1.0 / rate_hz
+    st = trajectory.start
+    pos0 = np.array([st.lat, st.lon, st.h])
+    bp = _ballistic_params(trajectory)
+    flight_time = None
+    if trajectory.kind == "segments":
+        tr = trajectory if duration is None else trajectory.with_duration(duration)
+        seg_t0, v0, acc, att0, rate, bnd = tr.segment_arrays()
+        n = int(math.floor(seg_t0[-1] * rate_hz + 1e-9))
+        if n < 1:
+            raise ConfigError("duration", seg_t0[-1], f">= one sample interval ({h} s)")
+        kind = ktruth.KIND_SEGMENTS
+        vel = np.zeros((n + 1, 3))
+        pos = np.zeros((n + 1, 3))
+    else:
+        tr = trajectory
+        seg_t0, v0, acc = np.zeros(2), np.zeros(1), np.zeros(1)
+        att0, rate, bnd = np.zeros((1, 3)), np.zeros((1, 3)), np.zeros(0)
+        t_max = tr.max_duration if duration is None else min(duration, tr.max_duration)
+        n_max = int(math.floor(t_max * rate_hz + 1e-9))
+        cp, sp = math.cos(st.yaw), math.sin(st.yaw)
+        ct, stt = math.cos(st.pitch), math.sin(st.pitch)
+        V0 = st.speed * np.array([-sp * ct, cp * ct, stt])
+        vel = np.zeros((n_max + 1, 3))
+        pos = np.zeros((n_max + 1, 3))
+        n, t_imp = ktruth.ballistic_integrate(V0, pos0, h, n_max, model, bp, vel, pos)
+        flight_time = t_imp if t_imp > 0 else None
+        if duration is not None and duration > n * h + h and flight_time is not None:
+            raise ConfigError("duration", duration, f"<= the flight time {flight_time:.3f} s of trajectory {tr.name}")
+        vel = vel[: n + 1].copy()
+        pos = pos[: n + 1].copy()
+        kind = ktruth.KIND_BALLISTIC
+    att = np.zeros((n + 1, 3))
+    enc = np.zeros((n + 1, 2))
+    dth = np.zeros((n, 3))
+    dv = np.zeros((n, 3))
+    ktruth.generate_truth(kind, seg_t0, v0, acc, att0, rate, bnd, bp, pos0, h, n, model,
+                          scheme.omega_r1, scheme.omega_r2, scheme.alpha0, scheme.beta0, scheme.decoupled,
+                          att, vel, pos, enc, dth, dv)
+    return Truth(tr, scheme, rate_hz, earth_model, att, vel, pos, enc, dth, dv, flight_time)
+
+
+def error_params(d: ImuDraw, h: float) -> np.ndarray:
+    """Kernel error-parameter vector (EP_* layout) for one draw at sample interval h."""
+    ep = np.zeros(kins.N_EP)
+    ep[kins.EP_SIG_GW] = d.gyro_white * math.sqrt(h)
+    ep[kins.EP_SIG_AW] = d.accel_white * math.sqrt(h)
+    ep[kins.EP_GM_G_PHI] = math.exp(-h / d.gyro_bias_corr_time)
+    ep[kins.EP_GM_G_SIG] = d.gyro_bias_instability
+    ep[kins.EP_GM_A_PHI] = math.exp(-h / d.accel_bias_corr_time)
+    ep[kins.EP_GM_A_SIG] = d.accel_bias_instability
+    return ep
+
+
+@dataclass
+class RunResult:
+    stats: dict
+    status: str
+    t_stop: float
+    samples: int
+    duration: float
+    timeseries: pd.DataFrame | None = None
+    draw: ImuDraw | None = None
+    stats_si: np.ndarray = field(default=None, repr=False)
+
+    def to_json_dict(self) -> dict:
+        out = dict(self.stats)
+        out.update(duration_s=self.duration, samples=self.samples, status=self.status, t_stop_s=self.t_stop)
+        return out
+
+
+def navigate_draw(truth: Truth, draw: ImuDraw, timeseries_rate_hz: float | None = None,
+                  divergence_bound_m: float = DEFAULT_DIVERGENCE_M, enc_nav: np.ndarray | None = None) -> RunResult:
+    """Navigate one draw through a prepared truth; statistics and optional decimated time series."""
+    h = truth.h
+    ep = error_params(draw, h)
+    rng_state = draw.noise_seed.copy()
+    ts_every = 0
+    n_ts_max = 1
+    if timeseries_rate_hz is not None:
+        ts_rate = check_range("timeseries_rate", timeseries_rate_hz, 0.0, truth.rate_hz / 2, lo_open=True, unit="Hz")
+        ts_every = max(1, int(round(truth.rate_hz / 2 / ts_rate)))
+        n_ts_max = truth.n // (2 * ts_every) + 3
+    ts_t = np.zeros(n_ts_max)
+    ts_e = np.zeros((n_ts_max, kins.NQ))
+    stats = np.zeros((kins.NQ, 3))
+    enc_nav = truth.enc if enc_nav is None else enc_nav
+    status, t_stop, n_ts = kins.navigate(
+        truth.dth, truth.dv, truth.att, truth.vel, truth.pos, truth.enc, enc_nav, h,
+        earth.model_flag(truth.earth), draw.gyro_matrix(), draw.gyro_bias, draw.accel_matrix(), draw.accel_bias,
+        ep, rng_state, float(divergence_bound_m), ts_every, ts_t, ts_e, stats)
+    ts = None
+    if ts_every:
+        vals = ts_e[:n_ts] * metrics.timeseries_scale()
+        ts = pd.DataFrame(vals, columns=list(metrics.TIMESERIES_COLUMNS))
+        ts.insert(0, "t", ts_t[:n_ts])
+    return RunResult(metrics.stats_to_dict(stats), STATUS_NAMES[int(status)], float(t_stop), truth.n,
+                     truth.duration, ts, draw, stats)
+
+
+def measured_increments(truth: Truth, draw: ImuDraw):
+    """The corrupted increments exactly as ``navigate_draw`` sees them (same noise stream)."""
+    out_dth = np.zeros_like(truth.dth)
+    out_dv = np.zeros_like(truth.dv)
+    kins.measure_increments(truth.dth, truth.dv, truth.h, draw.gyro_matrix(), draw.gyro_bias,
+                            draw.accel_matrix(), draw.accel_bias, error_params(draw, truth.h),
+                            draw.noise_seed.copy(), out_dth, out_dv)
+    return out_dth, out_dv
+
+
+def simulate(trajectory: Trajectory, scheme: Scheme, imu: ImuSpec = IDEAL, draw: int = 0, study_seed: int = 0,
+             rate_hz: float = DEFAULT_RATE_HZ, duration: float | None = None, earth_model: str = "full",
+             timeseries_rate_hz: float | None = None, divergence_bound_m: float = DEFAULT_DIVERGENCE_M) -> RunResult:
+    """Simulate one run end to end (truth + IMU + navigation + errors + statistics)."""
+    truth = build_truth(trajectory, scheme, rate_hz, duration, earth_model)
+    d = draw_imu(imu, study_seed, draw)
+    res = navigate_draw(truth, d, timeseries_rate_hz, divergence_bound_m)
+    res.truth = truth
+    return res
