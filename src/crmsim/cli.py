@@ -1,0 +1,186 @@
+"""Command-line interface: ``crmsim simulate``, ``crmsim theory`` (and more as they land).
+
+Units at this boundary: deg/s for rotation rates, Hz, s, degrees in outputs
+named ``*_deg``; everything else SI.  Bad input prints one line naming the
+field and its allowed range, and exits with code 2.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import warnings
+
+from .errors import ConfigError, CrmsimError
+
+EXIT_USAGE = 2
+
+
+def _float(field):
+    def conv(s):
+        try:
+            v = float(s)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{field}: got {s!r}; allowed: a finite number") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{field}: got {s!r}; allowed: a finite number")
+        return v
+    return conv
+
+
+def _k_value(s):
+    """K as a float or a fraction such as 1/2 or -1/3."""
+    try:
+        if "/" in s:
+            p, q = s.split("/", 1)
+            v = float(p) / float(q)
+        else:
+            v = float(s)
+    except (ValueError, ZeroDivisionError):
+        raise argparse.ArgumentTypeError(f"k: got {s!r}; allowed: a finite number or a fraction p/q") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"k: got {s!r}; allowed: a finite number or a fraction p/q")
+    return v
+
+
+def _add_simulate(sub):
+    p = sub.add_parser(
+        "simulate", help="simulate one run and print its error statistics",
+        description=(
+            "Simulate one run: true motion, the outputs of the rotating IMU, strapdown navigation and "
+            "its errors. Rates in deg/s (--omega-r1, --omega-r2), K = omega_r2/omega_r1 (dimensionless, "
+            "fractions like 1/2 allowed), IMU rate in Hz, durations in s. Statistics are printed as "
+            "<quantity>_<final|maxabs|rms>_<unit>: attitude errors phiE/phiN/phiU in rad (ENU "
+            "misalignment), Euler errors pitch/roll/yaw in deg, velocity errors vE/vN/vU/v3 in m/s, "
+            "position errors pE/pN/pU in m, ph horizontal and p3 3-D norm in m. 'maxabs' is the signed "
+            "value where |error| peaks."),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--trajectory", required=True,
+                   help="built-in name (stationary, yaw_manoeuvre, accel_decel, ballistic) or a YAML file")
+    p.add_argument("--scheme", required=True, choices=["sins", "srm", "crm"],
+                   help="sins: platforms locked; srm: platform A only; crm: both platforms")
+    p.add_argument("--omega-r1", type=_float("omega_r1"), default=None, help="platform A rate (deg/s)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--k", type=_k_value, default=None, help="K = omega_r2/omega_r1 (crm)")
+    g.add_argument("--omega-r2", type=_float("omega_r2"), default=None, help="platform B rate (deg/s)")
+    p.add_argument("--imu", default="ideal",
+                   help="'ideal', a built-in spec (paper_table1, bias_only) or an IMU YAML file")
+    p.add_argument("--draw", type=int, default=0, help="IMU draw id (fixes every constant and noise sample)")
+    p.add_argument("--seed", type=int, default=0, help="study seed the draw is derived from")
+    p.add_argument("--earth", default="full", choices=["full", "simplified"],
+                   help="full: WGS-84, Earth and transport rate; simplified: the paper's (none, g constant)")
+    p.add_argument("--rate", type=_float("rate"), default=1000.0, help="IMU sample rate (Hz)")
+    p.add_argument("--duration", type=_float("duration"), default=None,
+                   help="run length (s); default: the trajectory's own (ballistic: until impact)")
+    p.add_argument("--spin", default="decoupled", choices=["decoupled", "strapped"],
+                   help="decoupled: platform A cancels the body roll; strapped: IMU sees the spin")
+    p.add_argument("--json", action="store_true", help="print one JSON object of run statistics")
+    p.add_argument("--save-timeseries", metavar="F.parquet", default=None,
+                   help="write the decimated error time series (t s, phi rad, dv m/s, dp m, d_pitch/roll/yaw deg)")
+    p.add_argument("--timeseries-rate", type=_float("timeseries_rate"), default=10.0,
+                   help="time-series rate (Hz)")
+    p.add_argument("--save-imu", metavar="F.parquet", default=None,
+                   help="write the navigated IMU increments (S2) and the truth at each sample")
+    p.set_defaults(func=_cmd_simulate)
+
+
+def _cmd_simulate(args) -> int:
+    from . import imu as imu_mod
+    from . import platform, run, trajectory
+    from .progress import stages
+
+    if args.draw < 0:
+        raise ConfigError("draw", args.draw, "an integer >= 0")
+    tr = trajectory.load_trajectory(args.trajectory)
+    sch = platform.make_scheme(args.scheme, args.omega_r1, args.k, args.omega_r2, args.spin)
+    spec = imu_mod.load_imu_spec(args.imu)
+    rate = run.check_rate(args.rate)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", platform.InfeasibleSchemeWarning)
+        platform.warn_if_infeasible(sch)
+    for w in caught:
+        print(f"crmsim: warning: {w.message}", file=sys.stderr)
+    expected = (args.duration or tr.nominal_duration or 60.0) * rate
+    with stages(["truth", "navigation", "output"], enabled=expected > 2e6) as bar:
+        truth = run.build_truth(tr, sch, rate, args.duration, args.earth)
+        bar.advance()
+        d = imu_mod.draw_imu(spec, args.seed, args.draw)
+        ts_rate = args.timeseries_rate if args.save_timeseries else None
+        res = run.navigate_draw(truth, d, ts_rate)
+        bar.advance()
+        if args.save_timeseries:
+            from .results import write_timeseries
+            write_timeseries(res.timeseries, args.save_timeseries)
+        if args.save_imu:
+            from .results import write_imu_file
+            write_imu_file(truth, d, args.save_imu)
+        bar.advance()
+    out = res.to_json_dict()
+    if truth.flight_time is not None:
+        out["flight_time_s"] = truth.flight_time
+    if args.json:
+        print(json.dumps(out, sort_keys=True))
+    else:
+        print(f"{tr.name}  {sch.label}  ({sch.spin_mode}, earth {args.earth}, {rate:g} Hz, imu {spec.name}, draw {args.draw})")
+        print(f"duration {res.duration:.3f} s, {res.samples} samples, status {res.status}")
+        if truth.flight_time is not None:
+            print(f"flight time back to launch height: {truth.flight_time:.3f} s")
+        from .metrics import QUANTITIES
+        print(f"{'quantity':<10}{'final':>14}{'maxabs':>14}{'rms':>14}")
+        for q, u, _ in QUANTITIES:
+            print(f"{q + ' [' + u + ']':<10}" + "".join(f"{out[f'{q}_{s}_{u}']:>14.6g}" for s in ("final", "maxabs", "rms")))
+    return 0
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error as one line (exit code 2), as all crmsim errors are."""
+
+    def error(self, message):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="crmsim",
+        description="Compound rotation modulation simulator for rotary semi-strapdown INS (SI inside; "
+                    "deg, deg/s, deg/h, ppm, mg only at the boundary).")
+    from . import __version__
+    parser.add_argument("--version", action="version", version=f"crmsim {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    _add_simulate(sub)
+    try:
+        from . import theory_cli
+        theory_cli.add_parser(sub)
+    except ImportError:
+        pass
+    for extra in ("batch_cli",):
+        try:
+            mod = __import__(f"crmsim.{extra}", fromlist=["add_parser"])
+            mod.add_parser(sub)
+        except ImportError:
+            pass
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        func = getattr(args, "func", None)
+        if func is None:
+            from . import theory_cli
+            if args.command == "theory":
+                return theory_cli.run(args)
+            parser.error(f"unknown command {args.command}")
+        return func(args)
+    except ConfigError as exc:
+        print(f"crmsim: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except CrmsimError as exc:
+        print(f"crmsim: error: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,115 @@
+"""Parquet output: atomic writes, time series and IMU files (the batch schema joins here).
+
+Every file is written to a temporary name in the target folder and renamed
+into place, so an interrupted write never leaves a partial file that a reader
+would take for a result.  No wall-clock time is written into data files.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from . import __version__, units
+
+
+def write_table_atomic(table: pa.Table, path, compression: str = "zstd", row_group_size: int | None = None):
+    """Write a pyarrow Table to ``path`` atomically (temp file + rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        pq.write_table(table, tmp, compression=compression, row_group_size=row_group_size)
+        os.replace(tmp, path)
+    except BaseException:
+        with_suppress_unlink(tmp)
+        raise
+
+
+def with_suppress_unlink(p):
+    try:
+        os.unlink(p)
+    except OSError:
+        pass
+
+
+def write_timeseries(ts: pd.DataFrame, path):
+    """Error time series as float32 columns (t in s; SI apart from d_pitch/d_roll/d_yaw in deg)."""
+    table = pa.Table.from_pandas(ts.astype("float32"), preserve_index=False)
+    write_table_atomic(table, path)
+
+
+def _s2_attitude(truth):
+    """Euler angles (pitch, roll, yaw; rad) of the IMU attitude C_S2^n = C_b^n C_S2^b at every sample."""
+    th, ga, ps = truth.att[:, 0], truth.att[:, 1], truth.att[:, 2]
+    al, be = truth.enc[:, 0], truth.enc[:, 1]
+
+    def rx(a):
+        c, s = np.cos(a), np.sin(a)
+        o, z = np.ones_like(a), np.zeros_like(a)
+        return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
+
+    def ry(a):
+        c, s = np.cos(a), np.sin(a)
+        o, z = np.ones_like(a), np.zeros_like(a)
+        return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
+
+    def rz(a):
+        c, s = np.cos(a), np.sin(a)
+        o, z = np.ones_like(a), np.zeros_like(a)
+        return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
+
+    C = rz(ps) @ rx(th) @ ry(ga) @ ry(al) @ rx(be)
+    pitch = np.arcsin(np.clip(C[:, 2, 1], -1, 1))
+    roll = np.arctan2(-C[:, 2, 0], C[:, 2, 2])
+    yaw = np.arctan2(-C[:, 0, 1], C[:, 1, 1])
+    return C, pitch, roll, yaw
+
+
+def write_imu_file(truth, draw, path):
+    """The navigated IMU increments (S2) and the truth, one row per sample interval.
+
+    Row k holds the increments over [t_k, t_k+1] and the truth at t = t_k+1.
+    The initial state (t = 0) is stored in the file's metadata under
+    ``crmsim.initial_state`` (JSON): position, velocity, C_S2^n, rate, Earth model.
+    """
+    from .run import measured_increments
+
+    mdth, mdv = measured_increments(truth, draw)
+    C, s2p, s2r, s2y = _s2_attitude(truth)
+    n = truth.n
+    t = truth.t[1:]
+    deg = 1.0 / units.DEG
+    df = pd.DataFrame({
+        "t": t,
+        "dtheta_x": mdth[:, 0], "dtheta_y": mdth[:, 1], "dtheta_z": mdth[:, 2],
+        "dv_x": mdv[:, 0], "dv_y": mdv[:, 1], "dv_z": mdv[:, 2],
+        "lat_deg": truth.pos[1:, 0] * deg, "lon_deg": truth.pos[1:, 1] * deg, "h_m": truth.pos[1:, 2],
+        "vE": truth.vel[1:, 0], "vN": truth.vel[1:, 1], "vU": truth.vel[1:, 2],
+        "s2_pitch_deg": s2p[1:] * deg, "s2_roll_deg": s2r[1:] * deg, "s2_yaw_deg": s2y[1:] * deg,
+        "pitch_deg": truth.att[1:, 0] * deg, "roll_deg": truth.att[1:, 1] * deg, "yaw_deg": truth.att[1:, 2] * deg,
+        "enc_alpha_deg": truth.enc[1:, 0] * deg, "enc_beta_deg": truth.enc[1:, 1] * deg,
+    })
+    assert len(df) == n
+    init = {
+        "t": 0.0, "rate_hz": truth.rate_hz, "earth": truth.earth,
+        "lat_deg": truth.pos[0, 0] * deg, "lon_deg": truth.pos[0, 1] * deg, "h_m": truth.pos[0, 2],
+        "vE": truth.vel[0, 0], "vN": truth.vel[0, 1], "vU": truth.vel[0, 2],
+        "C_s2_n": C[0].tolist(),
+        "pitch_deg": truth.att[0, 0] * deg, "roll_deg": truth.att[0, 1] * deg, "yaw_deg": truth.att[0, 2] * deg,
+        "enc_alpha_deg": truth.enc[0, 0] * deg, "enc_beta_deg": truth.enc[0, 1] * deg,
+        "frames": "increments in S2 (IMU); n = ENU; C_b^n = Rz(yaw) Rx(pitch) Ry(roll); C_S2^b = Ry(alpha) Rx(beta)",
+        "trajectory": truth.trajectory.name, "scheme": truth.scheme.label, "draw": int(draw.draw),
+        "crmsim_version": __version__,
+    }
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    meta = dict(table.schema.metadata or {})
+    meta[b"crmsim.initial_state"] = json.dumps(init).encode()
+    write_table_atomic(table.replace_schema_metadata(meta), path)
