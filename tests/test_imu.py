@@ -1,0 +1,61 @@
+import numpy as np
+import pytest
+
+from crmsim import imu, units
+from crmsim.errors import ConfigError
+
+
+def test_paper_table1_units():
+    s = imu.load_imu_spec("paper_table1")
+    np.testing.assert_allclose(s.gyro.bias, units.dph(24.0))
+    assert s.gyro.bias[0] == pytest.approx(24 * np.pi / 180 / 3600)
+    np.testing.assert_allclose(s.accel.bias, 2e-3 * 9.80665)
+    np.testing.assert_allclose(s.gyro.scale_factor, 50e-6)
+    np.testing.assert_allclose(s.gyro.installation, 5 * np.pi / 180 / 60)
+    assert s.gyro.white == pytest.approx(0.28 * np.pi / 180 / 60)
+    assert s.accel.white == pytest.approx(50e-6 * 9.80665)
+
+
+def test_skew_installation_is_paper_eq16():
+    N = imu.skew_installation([1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(N, [[0, 3, -2], [-3, 0, 1], [2, -1, 0]])
+    # N = -[G x]
+    G = np.array([1.0, 2.0, 3.0])
+    v = np.array([0.3, -0.7, 1.1])
+    np.testing.assert_allclose(N @ v, -np.cross(G, v))
+
+
+def test_fixed_draws_use_the_values_and_normal_draws_scatter():
+    fixed = imu.load_imu_spec("paper_table1")
+    d = imu.draw_imu(fixed, 0, 9)
+    np.testing.assert_allclose(d.gyro_bias, fixed.gyro.bias)
+    normal = imu.parse_imu_spec({"distribution": "normal", "gyro": {"bias_dph": [24, 24, 24]}})
+    b = np.array([imu.draw_imu(normal, 0, i).gyro_bias for i in range(4000)])
+    assert b.std() == pytest.approx(units.dph(24), rel=0.05)
+    assert abs(b.mean()) < 4 * units.dph(24) / np.sqrt(b.size)
+
+
+def test_draw_constants_do_not_depend_on_other_terms():
+    a = imu.parse_imu_spec({"distribution": "normal", "gyro": {"bias_dph": [24] * 3}})
+    b = imu.parse_imu_spec({"distribution": "normal", "gyro": {"bias_dph": [24] * 3, "scale_factor_ppm": [50] * 3}})
+    np.testing.assert_array_equal(imu.draw_imu(a, 5, 1).gyro_bias, imu.draw_imu(b, 5, 1).gyro_bias)
+
+
+@pytest.mark.parametrize("raw,field", [
+    ({"gyro": {"bias_dps": [1, 1, 1]}}, "gyro.bias_dps"),
+    ({"gyro": {"bias_dph": [1, 1]}}, "gyro.bias_dph"),
+    ({"gyro": {"bias_dph": 1e9}}, "gyro.bias_dph[0]"),
+    ({"accel": {"vrw_ug_rthz": -1}}, "accel.vrw_ug_rthz"),
+    ({"distribution": "uniform"}, "imu.distribution"),
+    ({"gyros": {}}, "imu.gyros"),
+])
+def test_bad_imu_fields_are_named(raw, field):
+    with pytest.raises(ConfigError) as ei:
+        imu.parse_imu_spec(raw)
+    assert ei.value.field == field
+
+
+def test_only_keeps_terms():
+    s = imu.load_imu_spec("paper_table1").only("bias")
+    assert not np.any(s.gyro.scale_factor) and not np.any(s.gyro.installation) and s.gyro.white == 0
+    assert np.all(s.gyro.bias > 0)
