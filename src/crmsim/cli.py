@@ -62,7 +62,7 @@ def _add_simulate(sub):
                    help="sins: platforms locked; srm: platform A only; crm: both platforms")
     p.add_argument("--omega-r1", type=_float("omega_r1"), default=None, help="platform A rate (deg/s)")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--k", type=_k_value, default=None, help="K = omega_r2/omega_r1 (crm)")
+    g.add_argument("--k", type=_k_value, default=None, help="K = omega_r2/omega_r1 (crm); write negative fractions attached: --k=-1/2")
     g.add_argument("--omega-r2", type=_float("omega_r2"), default=None, help="platform B rate (deg/s)")
     p.add_argument("--imu", default="ideal",
                    help="'ideal', a built-in spec (paper_table1, bias_only) or an IMU YAML file")
