@@ -22,6 +22,10 @@ from .trajectory import Trajectory
 
 DEFAULT_RATE_HZ = 1000.0
 DEFAULT_DIVERGENCE_M = 1.0e6
+#: Errors (statistics, divergence) are evaluated at this rate (Hz) plus at the last epoch.  100 Hz
+#: resolves the 7 Hz projectile spin in maxabs to ~2 %; evaluating them at every epoch would
+#: cost more than the navigation itself.
+DEFAULT_ERROR_RATE_HZ = 100.0
 STATUS_NAMES = {kins.STATUS_OK: "ok", kins.STATUS_DIVERGED: "diverged"}
 
 
@@ -160,8 +164,15 @@ class RunResult:
         return out
 
 
+def error_every(rate_hz: float, error_rate_hz: float) -> int:
+    """Navigation epochs (two samples each) between error evaluations."""
+    error_rate_hz = check_range("error_rate", error_rate_hz, 0.0, rate_hz / 2, lo_open=True, unit="Hz")
+    return max(1, int(round(rate_hz / 2 / error_rate_hz)))
+
+
 def navigate_draw(truth: Truth, draw: ImuDraw, timeseries_rate_hz: float | None = None,
-                  divergence_bound_m: float = DEFAULT_DIVERGENCE_M, enc_nav: np.ndarray | None = None) -> RunResult:
+                  divergence_bound_m: float = DEFAULT_DIVERGENCE_M, enc_nav: np.ndarray | None = None,
+                  error_rate_hz: float = DEFAULT_ERROR_RATE_HZ) -> RunResult:
     """Navigate one draw through a prepared truth; statistics and optional decimated time series."""
     h = truth.h
     ep = error_params(draw, h)
@@ -179,7 +190,8 @@ def navigate_draw(truth: Truth, draw: ImuDraw, timeseries_rate_hz: float | None 
     status, t_stop, n_ts = kins.navigate(
         truth.dth, truth.dv, truth.att, truth.vel, truth.pos, truth.enc, enc_nav, h,
         earth.model_flag(truth.earth), draw.gyro_matrix(), draw.gyro_bias, draw.accel_matrix(), draw.accel_bias,
-        ep, rng_state, float(divergence_bound_m), ts_every, ts_t, ts_e, stats)
+        ep, rng_state, float(divergence_bound_m), error_every(truth.rate_hz, error_rate_hz), ts_every,
+        ts_t, ts_e, stats)
     ts = None
     if ts_every:
         vals = ts_e[:n_ts] * metrics.timeseries_scale()

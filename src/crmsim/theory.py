@@ -369,6 +369,23 @@ class Series:
             out += np.multiply.outer(t ** k, a.real)
         return out
 
+    def secular(self, t) -> np.ndarray:
+        """Secular part only (powers t^k, k >= 1): the exact value at whole periods t = nT."""
+        t = np.asarray(t, dtype=float)
+        out = np.zeros(t.shape + self.shape)
+        for k, a in enumerate(self.poly[1:], start=1):
+            out += np.multiply.outer(t ** k, a.real)
+        return out
+
+    def exact_mean(self, t: float) -> np.ndarray:
+        """Exact time average of the first-order value over [0, t] (t > 0)."""
+        return self.integrate().at(t) / t
+
+    def slowest_period(self) -> float:
+        """Longest period 2 pi/|nu| among the periodic terms (s); 0 when there are none."""
+        nus = [abs(m * self.omega_r1 + n * self.omega_r2) for (m, n) in self.periodic.terms]
+        return 2.0 * math.pi / min(nus) if nus else 0.0
+
     def at(self, t) -> np.ndarray:
         """Exact first-order value at t (s): trend plus periodic part."""
         return self.trend(t) + self.periodic.evaluate(t, self.omega_r1, self.omega_r2)
@@ -534,13 +551,7 @@ class Prediction:
         """
         t = np.asarray(n, dtype=float) * period
 
-        def secular(s: Series):
-            out = np.zeros(t.shape + s.shape)
-            for k, a in enumerate(s.poly[1:], start=1):
-                out += np.multiply.outer(t ** k, a.real)
-            return out
-
-        return secular(self.phi), secular(self.dv), secular(self.dp)
+        return self.phi.secular(t), self.dv.secular(t), self.dp.secular(t)
 
     def position_increment(self, n: int, period: float) -> np.ndarray:
         """dP(nT) - dP((n-1)T) (m) from the secular coefficients (any growth order)."""
@@ -549,6 +560,30 @@ class Prediction:
     def growth_orders(self) -> dict:
         """Highest power of t in phi, dV, dP (0 = bounded)."""
         return {"phi": self.phi.growth_order(), "dv": self.dv.growth_order(), "dp": self.dp.growth_order()}
+
+
+_ATTITUDE_TRIGPOLY: TrigPoly | None = None
+
+
+def build_forcing(omega_r1: float, omega_r2: float, gravity: float = STANDARD_GRAVITY) -> dict:
+    """The four forcing TrigPolys of the error equations (n-frame rate or specific-force errors).
+
+    gyro_bias (3, 3): C; gyro_matrix (3, 3, 3): C_ij omega_k (rad/s);
+    accel_bias (3, 3): C; accel_matrix (3, 3, 3): C_ij f^S2_k (m/s^2).
+    Contracting the trailing axes with an error vector/matrix gives the forcing.
+    """
+    global _ATTITUDE_TRIGPOLY
+    if _ATTITUDE_TRIGPOLY is None:
+        _ATTITUDE_TRIGPOLY = attitude_trigpoly()
+    c = _ATTITUDE_TRIGPOLY
+    omega = body_rate_trigpoly(omega_r1, omega_r2)
+    f_s2 = c[2, :].scale(gravity)  # C^T f^n with f^n = [0, 0, g]
+    return {
+        "gyro_bias": c,
+        "gyro_matrix": TrigPoly.einsum("ij,k->ijk", c, omega).prune(),
+        "accel_bias": c,
+        "accel_matrix": TrigPoly.einsum("ij,k->ijk", c, f_s2).prune(),
+    }
 
 
 class ResponseModel:
@@ -570,15 +605,7 @@ class ResponseModel:
         if not 0.0 <= self.tol < 0.5:
             raise ConfigError("tol", tol, "a relative tolerance in [0, 0.5)")
         w1, w2 = self.omega_r1, self.omega_r2
-        c = attitude_trigpoly()
-        omega = body_rate_trigpoly(w1, w2)
-        f_s2 = c[2, :].scale(self.gravity)  # C^T f^n with f^n = [0, 0, g]
-        self.forcing = {
-            "gyro_bias": c,
-            "gyro_matrix": TrigPoly.einsum("ij,k->ijk", c, omega).prune(),
-            "accel_bias": c,
-            "accel_matrix": TrigPoly.einsum("ij,k->ijk", c, f_s2).prune(),
-        }
+        self.forcing = build_forcing(w1, w2, self.gravity)
         f_n = np.array([0.0, 0.0, self.gravity])
         self.response = {}
         for name, forcing in self.forcing.items():
@@ -611,23 +638,69 @@ class ResponseModel:
             out.append(total)
         return Prediction(self.omega_r1, self.omega_r2, *out)
 
+    @property
+    def slowest_period_s(self) -> float:
+        """Longest oscillation period present in any response (s); 0 if nothing oscillates."""
+        return max(series[2].slowest_period() for series in self.response.values())
+
+    def evaluation_mode(self, duration: float, evaluate: str = "auto") -> str:
+        """Resolve 'auto' to 'exact' or 'trend' for a prediction at t = duration (s).
+
+        'auto' gives 'exact' when duration is a whole number of common periods (the
+        first-order value there is the secular part, as in the errata's numbers) or
+        when duration is shorter than the slowest oscillation (near a resonance:
+        there is nothing to average over, the trend's constants grow like 1/nu);
+        otherwise 'trend' (secular + constant part).
+        """
+        if evaluate not in EVALUATION_MODES:
+            raise ConfigError("evaluate", evaluate, " | ".join(EVALUATION_MODES))
+        if evaluate != "auto":
+            return evaluate
+        per = modulation_period(self.omega_r1, self.omega_r2).period_s
+        if per is not None:
+            n = round(duration / per)
+            if n >= 1 and abs(duration / per - n) <= 1e-9 * max(1.0, n):
+                return "exact"
+        return "exact" if self.slowest_period_s > duration else "trend"
+
     def linear_map(self, quantity: str, t: float, kind: str = "trend") -> dict:
-        """Tensors mapping each error source to a 3-vector at t.
+        """Tensors mapping each error source to a 3-vector at t (s).
 
         quantity: 'phi', 'dv', 'dp' or 'phi_mean' (mean of phi over [0, t]);
-        kind: 'trend' (secular + constant) or 'exact'.  Used by :func:`k_scan`.
+        kind: 'trend' (secular + constant), 'secular' (powers t^k, k >= 1) or
+        'exact' (full first-order value; for phi_mean the exact time average).
+        Used by :func:`k_scan`.
         """
         idx = {"phi": 0, "phi_mean": 0, "dv": 1, "dp": 2}[quantity]
         out = {}
         for name, series in self.response.items():
             s = series[idx]
             if quantity == "phi_mean":
-                out[name] = s.trend_mean(t)
+                out[name] = s.exact_mean(t) if kind == "exact" else s.trend_mean(t)
             elif kind == "exact":
                 out[name] = s.at(t)
+            elif kind == "secular":
+                out[name] = s.secular(t)
             else:
                 out[name] = s.trend(t)
         return out
+
+
+#: Ways to evaluate a prediction at a given duration (see ResponseModel.evaluation_mode).
+EVALUATION_MODES = ("auto", "trend", "exact", "secular")
+
+
+def predict_at_duration(model: ResponseModel, errors, duration: float, evaluate: str = "auto") -> dict:
+    """Mean phi over [0, duration] (rad), dV and dP at duration (m/s, m), ENU, and the mode used."""
+    mode = model.evaluation_mode(duration, evaluate)
+    pred = model.predict(errors)
+    if mode == "exact":
+        phi_mean, dv, dp = pred.phi.exact_mean(duration), pred.dv.at(duration), pred.dp.at(duration)
+    elif mode == "secular":
+        phi_mean, dv, dp = pred.phi.trend_mean(duration), pred.dv.secular(duration), pred.dp.secular(duration)
+    else:
+        phi_mean, dv, dp = pred.phi.trend_mean(duration), pred.dv.trend(duration), pred.dp.trend(duration)
+    return {"mean_phi": phi_mean, "dv": dv, "dp": dp, "mode": mode}
 
 
 def _omega_r2_from_k(omega_r1: float, K: float) -> float:
@@ -951,12 +1024,12 @@ def modulation_period(omega_r1: float, omega_r2: float, max_denominator: int = 1
     period = 2.0 * math.pi * q / abs(w1)
     # Per-term periods from the frequency sets: nu = (m q + n p) |w1|/q, so the term's
     # fundamental period is T / gcd of the integers |m q + n p| over its non-resonant labels.
-    model = ResponseModel(w1, w1 * p / q, tol=0.0)
+    forcings = build_forcing(w1, w1 * p / q)
     per_term = {}
     for group, sources in _PERIOD_GROUPS.items():
         ints = []
         for source, probe in sources:
-            forcing = model.forcing[source].map(lambda a, pr=probe: np.tensordot(a, pr, axes=pr.ndim))
+            forcing = forcings[source].map(lambda a, pr=probe: np.tensordot(a, pr, axes=pr.ndim))
             # Labels with the same integer frequency m q + n p are one oscillation: sum before pruning.
             by_freq: dict = {}
             for (m, n), c in forcing.terms.items():
@@ -1020,21 +1093,25 @@ def _apply_maps(maps: dict, stacked: dict) -> np.ndarray:
 
 
 def k_scan(omega_r1: float, k_grid: Iterable[float], imu_spec, duration: float, n_samples: int = 2000,
-           *, statistic: str = "mean_norm", seed: int = 0, evaluate: str = "trend",
+           *, statistic: str = "mean_norm", seed: int = 0, evaluate: str = "auto",
            gravity: float = STANDARD_GRAVITY, tol: float = RESONANCE_TOL,
            best_column: str = "dP_horizontal_m_total"):
     """Predicted errors over a grid of K at fixed omega_r1 (rad/s), as a pandas DataFrame.
 
     Columns: K, omega_r2 (rad/s), omega_r2_dps, feasible, period_s (NaN when no
-    common period exists), unmodulated (comma-separated term names) and, for
+    common period exists), beat_period_s (NaN unless near a resonance),
+    unmodulated (comma-separated term names), evaluation (mode used) and, for
     each term group in (bias, scale_factor, installation, total):
     ``phi_mean_rad_<term>`` (|mean phi over [0, duration]|, rad),
     ``dP_horizontal_m_<term>`` (sqrt(dP_E^2 + dP_N^2) at duration, m) and
     ``dP_U_m_<term>`` (m).
 
-    "At duration" means the first-order model's secular + constant part (the
-    trend) evaluated at t = duration, also when duration is not a whole number
-    of periods (``evaluate='exact'`` uses the full first-order value instead).
+    "At duration" (evaluate='auto'): when duration is a whole number of periods
+    the exact first-order value (= its secular part, A t^2/2 + B t for
+    non-resonant K); for non-integer periods the secular + constant part (the
+    trend) evaluated at t = duration; near a resonance, where the duration is
+    shorter than the slowest oscillation, the exact first-order value.  Force one
+    rule with evaluate='trend' | 'exact' | 'secular'.
 
     Fixed specs use their values (dP_U signed).  'normal' specs: with
     statistic='mean_norm' the columns are expected values of the norms (dP_U:
@@ -1055,8 +1132,8 @@ def k_scan(omega_r1: float, k_grid: Iterable[float], imu_spec, duration: float, 
         raise ConfigError("duration", duration, "a duration > 0 s")
     if statistic not in ("mean_norm", "rms"):
         raise ConfigError("statistic", statistic, "mean_norm | rms")
-    if evaluate not in ("trend", "exact"):
-        raise ConfigError("evaluate", evaluate, "trend | exact")
+    if evaluate not in EVALUATION_MODES:
+        raise ConfigError("evaluate", evaluate, " | ".join(EVALUATION_MODES))
     spec = load_imu_spec(imu_spec)
     ks = [check_finite("k_grid", k, "finite K values") for k in k_grid]
     if not ks:
@@ -1064,11 +1141,11 @@ def k_scan(omega_r1: float, k_grid: Iterable[float], imu_spec, duration: float, 
 
     nominal = SensorErrors.from_spec(spec)
     if spec.distribution == "fixed":
-        mode = "fixed"
+        stat = "fixed"
         sample_sets = {term: [nominal.only(term)] for term in SCAN_TERMS[:-1]}
         sample_sets["total"] = [nominal]
     elif statistic == "rms":
-        mode = "rms"
+        stat = "rms"
         comps = _spec_components(spec)
         groups = {"bias": [], "scale_factor": [], "installation": []}
         for c in comps:
@@ -1080,7 +1157,7 @@ def k_scan(omega_r1: float, k_grid: Iterable[float], imu_spec, duration: float, 
         sample_sets = dict(groups)
         sample_sets["total"] = comps
     else:
-        mode = "mean_norm"
+        stat = "mean_norm"
         if not isinstance(n_samples, int) or n_samples < 1:
             raise ConfigError("n_samples", n_samples, "an integer >= 1")
         draws = [SensorErrors.from_draw(draw_imu(spec, seed, i)) for i in range(n_samples)]
@@ -1094,20 +1171,22 @@ def k_scan(omega_r1: float, k_grid: Iterable[float], imu_spec, duration: float, 
         model = ResponseModel(w1, w2, gravity, tol)
         feas = feasibility(w1, w2, tol)
         per = modulation_period(w1, w2)
+        mode = model.evaluation_mode(dur, evaluate)
         row = {"K": k, "omega_r2": w2, "omega_r2_dps": units.to_dps(w2), "feasible": feas.feasible,
                "period_s": per.period_s if per.period_s is not None else float("nan"),
-               "unmodulated": ",".join(feas.unmodulated)}
-        phi_map = model.linear_map("phi_mean", dur)
-        dp_map = model.linear_map("dp", dur, evaluate)
+               "beat_period_s": feas.beat_period_s if feas.beat_period_s is not None else float("nan"),
+               "unmodulated": ",".join(feas.unmodulated), "evaluation": mode}
+        phi_map = model.linear_map("phi_mean", dur, mode)
+        dp_map = model.linear_map("dp", dur, mode)
         for term in SCAN_TERMS:
             phi = _apply_maps(phi_map, stacked[term])
             dp = _apply_maps(dp_map, stacked[term])
             phi_n = np.linalg.norm(phi, axis=1)
             hor = np.hypot(dp[:, 0], dp[:, 1])
             up = dp[:, 2]
-            if mode == "fixed":
+            if stat == "fixed":
                 vals = (phi_n[0], hor[0], up[0])
-            elif mode == "rms":
+            elif stat == "rms":
                 vals = (np.sqrt(np.sum(phi_n ** 2)), np.sqrt(np.sum(hor ** 2)), np.sqrt(np.sum(up ** 2)))
             else:
                 vals = (phi_n.mean(), hor.mean(), np.abs(up).mean())
@@ -1117,8 +1196,8 @@ def k_scan(omega_r1: float, k_grid: Iterable[float], imu_spec, duration: float, 
         rows.append(row)
     df = pd.DataFrame(rows)
     df.attrs.update({"omega_r1": w1, "omega_r1_dps": units.to_dps(w1), "duration_s": dur,
-                     "imu": spec.name, "distribution": spec.distribution, "statistic": mode,
-                     "evaluate": evaluate, "n_samples": n_samples if mode == "mean_norm" else None,
+                     "imu": spec.name, "distribution": spec.distribution, "statistic": stat,
+                     "evaluate": evaluate, "n_samples": n_samples if stat == "mean_norm" else None,
                      "seed": seed})
     bk, margin = best_k(df, best_column)
     df.attrs.update({"best_k": bk, "best_k_margin": margin, "best_k_column": best_column})

@@ -64,3 +64,17 @@ def position_rates(lat, h, vE, vN, vU):
     """(dlat/dt, dlon/dt, dh/dt) from ENU velocity (rad/s, rad/s, m/s)."""
     rm, rn = radii(lat)
     return vN / (rm + h), vE / ((rn + h) * math.cos(lat)), vU
+
+
+@njit
+def rates_tuple(lat, h, vE, vN, model):
+    """(w_ie E, N, U, w_en E, N, U) as scalars (rad/s); no array allocation in hot loops."""
+    if model == EARTH_SIMPLIFIED:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    sl = math.sin(lat)
+    cl = math.cos(lat)
+    w = 1.0 - E2 * sl * sl
+    rn = A / math.sqrt(w)
+    rm = rn * (1.0 - E2) / w
+    return (0.0, OMEGA_IE * cl, OMEGA_IE * sl,
+            -vN / (rm + h), vE / (rn + h), vE * sl / (cl * (rn + h)))

@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from .._jit import njit
-from .geo import gravity, radii, rates
+from .geo import gravity, radii, rates_tuple
 from .rng import fill_normals
 from .rotation import (dcm_to_euler, dcm_to_rotvec, euler_to_dcm, mat_mul, mat_mul_nt,
                        mat_vec, orthonormalize, platform_dcm, rotvec_to_dcm, wrap_pi)
@@ -140,7 +140,7 @@ def measure_increments(dth, dv, h, Mg, bg, Ma, ba, ep, rng_state, out_dth, out_d
 
 @njit
 def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep, rng_state,
-             div_bound_m, ts_every, ts_t, ts_e, stats):
+             div_bound_m, err_every, ts_every, ts_t, ts_e, stats):
     """Navigate one run from the ideal increments, corrupting them with the run's IMU errors.
 
     dth, dv : (n, 3) ideal increments in S2 (rad, m/s), interval k = [t_k, t_k+1]
@@ -149,6 +149,7 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
     Mg, Ma : 3x3 sensor matrices I + diag(SF) + N;  bg, ba : constant biases (rad/s, m/s^2)
     ep : error parameters (EP_* layout);  rng_state : uint64[4] noise state (advanced)
     div_bound_m : position error (m) beyond which the run is declared diverged
+    err_every : evaluate the errors (statistics, divergence check) every err_every epochs, and at the end
     ts_every : record the time series every ts_every epochs (0: never) into ts_t, ts_e
     stats : (NQ, 3) output: final, signed max-abs, rms per quantity
     Returns (status, t_stop, n_ts).
@@ -172,8 +173,6 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
     zeta = np.empty(3)
     dvs = np.empty(3)
     dvn = np.empty(3)
-    w_ie = np.empty(3)
-    w_en = np.empty(3)
     V = np.empty(3)
     Vold = np.empty(3)
     P = np.empty(3)
@@ -222,6 +221,7 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
     status = STATUS_OK
     t_stop = n * h
     n_ep = 0
+    n_err = 0
     k = 0            # sample index of the current epoch
     while k < n:
         step = 2 if k + 2 <= n else 1
@@ -274,9 +274,10 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
             # no history yet (or half step): first-order mid-point
             vEm, vNm, vUm = V[0], V[1], V[2]
             latm, hm = P[0], P[2]
-        rates(latm, hm, vEm, vNm, model, w_ie, w_en)
-        for i in range(3):
-            zeta[i] = (w_ie[i] + w_en[i]) * T
+        ie0, ie1, ie2, en0, en1, en2 = rates_tuple(latm, hm, vEm, vNm, model)
+        zeta[0] = (ie0 + en0) * T
+        zeta[1] = (ie1 + en1) * T
+        zeta[2] = (ie2 + en2) * T
         g = gravity(latm, hm, model)
         # --- velocity
         mat_vec(C, dvs, dvn)
@@ -284,9 +285,9 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
         ex = dvn[0] - 0.5 * (zy * dvn[2] - zz * dvn[1])
         ey = dvn[1] - 0.5 * (zz * dvn[0] - zx * dvn[2])
         ez = dvn[2] - 0.5 * (zx * dvn[1] - zy * dvn[0])
-        wx = 2.0 * w_ie[0] + w_en[0]
-        wy = 2.0 * w_ie[1] + w_en[1]
-        wz = 2.0 * w_ie[2] + w_en[2]
+        wx = 2.0 * ie0 + en0
+        wy = 2.0 * ie1 + en1
+        wz = 2.0 * ie2 + en2
         for i in range(3):
             Vold[i] = V[i]
             Pold[i] = P[i]
@@ -314,7 +315,11 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
         if n_ep % 1000 == 0:
             orthonormalize(C, S1, S2)
 
-        # --- errors at epoch k
+        # --- errors at epoch k (every err_every epochs, at time-series epochs and at the end)
+        ts_due = ts_every > 0 and n_ep % ts_every == 0
+        if not (n_ep % err_every == 0 or ts_due or k >= n):
+            continue
+        n_err += 1
         euler_to_dcm(att[k, 0], att[k, 1], att[k, 2], Cbn_true)
         platform_dcm(enc_nav[k, 0], enc_nav[k, 1], Csb)
         mat_mul_nt(C, Csb, Cbn_nav)
@@ -322,11 +327,11 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
         for i in range(NQ):
             x = e[i]
             ssq[i] += x * x
-            if abs(x) > maxabs[i] or n_ep == 1:
+            if abs(x) > maxabs[i] or n_err == 1:
                 maxabs[i] = abs(x)
                 stats[i, S_MAXABS] = x
             stats[i, S_FINAL] = x
-        if ts_every > 0 and n_ep % ts_every == 0 and n_ts < ts_t.shape[0]:
+        if ts_due and n_ts < ts_t.shape[0]:
             ts_t[n_ts] = k * h
             for i in range(NQ):
                 ts_e[n_ts, i] = e[i]
@@ -340,7 +345,7 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
             status = STATUS_DIVERGED
             t_stop = k * h
             break
-    if n_ep > 0:
+    if n_err > 0:
         for i in range(NQ):
-            stats[i, S_RMS] = math.sqrt(ssq[i] / n_ep)
+            stats[i, S_RMS] = math.sqrt(ssq[i] / n_err)
     return status, t_stop, n_ts

@@ -114,9 +114,10 @@ def rotvec_to_dcm(phi, C):
     """C = exp([phi x]) (Rodrigues, exact; series near zero)."""
     x, y, z = phi[0], phi[1], phi[2]
     t2 = x * x + y * y + z * z
-    if t2 < 1e-8:
-        a = 1.0 - t2 / 6.0 + t2 * t2 / 120.0
-        b = 0.5 - t2 / 24.0 + t2 * t2 / 720.0
+    if t2 < 1e-4:
+        # series to t^6: truncation < t^8/9! ~ 3e-22 here, and no trig call in the hot loop
+        a = 1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0))
+        b = 0.5 - t2 / 24.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0))
     else:
         t = math.sqrt(t2)
         a = math.sin(t) / t

@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from .._jit import njit
-from .geo import EARTH_SIMPLIFIED, gravity, position_rates, radii, rates
+from .geo import EARTH_SIMPLIFIED, gravity, position_rates, radii, rates_tuple
 from .rotation import euler_to_dcm, mat_t_vec, platform_dcm
 
 KIND_SEGMENTS = 0
@@ -65,33 +65,30 @@ def air_density(h, bp):
 
 
 @njit
-def ballistic_accel(V, lat, h, model, bp, out):
+def ballistic_accel_xyz(vE, vN, vU, lat, h, model, bp):
     """dV^n/dt of the drag point mass: drag - (2 w_ie + w_en) x V + g^n (m/s^2, ENU)."""
-    w_ie = np.empty(3)
-    w_en = np.empty(3)
-    rates(lat, h, V[0], V[1], model, w_ie, w_en)
-    speed = math.sqrt(V[0] * V[0] + V[1] * V[1] + V[2] * V[2])
+    ie0, ie1, ie2, en0, en1, en2 = rates_tuple(lat, h, vE, vN, model)
+    speed = math.sqrt(vE * vE + vN * vN + vU * vU)
     k = 0.0
     if bp[BP_DRAG_ON] > 0.0 and speed > 0.0:
         k = 0.5 * air_density(h, bp) * speed * bp[BP_CDS] / bp[BP_MASS]
-    wx = 2.0 * w_ie[0] + w_en[0]
-    wy = 2.0 * w_ie[1] + w_en[1]
-    wz = 2.0 * w_ie[2] + w_en[2]
+    wx = 2.0 * ie0 + en0
+    wy = 2.0 * ie1 + en1
+    wz = 2.0 * ie2 + en2
     g = gravity(lat, h, model)
-    out[0] = -k * V[0] - (wy * V[2] - wz * V[1])
-    out[1] = -k * V[1] - (wz * V[0] - wx * V[2])
-    out[2] = -k * V[2] - (wx * V[1] - wy * V[0]) - g
+    return (-k * vE - (wy * vU - wz * vN),
+            -k * vN - (wz * vE - wx * vU),
+            -k * vU - (wx * vN - wy * vE) - g)
 
 
 @njit
 def _ballistic_deriv(y, model, bp, dy):
     """y = (vE, vN, vU, lat, lon, h)."""
-    acc = np.empty(3)
-    ballistic_accel(y[0:3], y[3], y[5], model, bp, acc)
+    ax, ay, az = ballistic_accel_xyz(y[0], y[1], y[2], y[3], y[5], model, bp)
     dlat, dlon, dh = position_rates(y[3], y[5], y[0], y[1], y[2])
-    dy[0] = acc[0]
-    dy[1] = acc[1]
-    dy[2] = acc[2]
+    dy[0] = ax
+    dy[1] = ay
+    dy[2] = az
     dy[3] = dlat
     dy[4] = dlon
     dy[5] = dh
@@ -239,22 +236,20 @@ def segment_positions(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, pos0, h, n
 
 
 @njit
-def _ballistic_motion(t, k, s, h, vel, pos, model, bp, euler, erate, V, Vdot, latlon_h):
-    """Ballistic state at t = (k + s) h, inside sample interval k (Hermite in the stored RK4 states)."""
-    a0 = np.empty(3)
-    a1 = np.empty(3)
-    ballistic_accel(vel[k], pos[k, 0], pos[k, 2], model, bp, a0)
-    ballistic_accel(vel[k + 1], pos[k + 1, 0], pos[k + 1, 2], model, bp, a1)
+def _ballistic_motion(t, k, s, h, vel, pos, acc, prate, model, bp, euler, erate, V, Vdot, lh):
+    """Ballistic state at t = (k + s) h inside sample interval k.
+
+    Velocity and (lat, h) are cubic Hermite interpolants of the stored RK4
+    states (acc, prate: their derivatives at the samples); the acceleration at
+    the node is the physics evaluated at the node state.
+    """
     for i in range(3):
-        V[i] = _hermite(vel[k, i], vel[k + 1, i], a0[i], a1[i], h, s)
-    dl0, _, dh0 = position_rates(pos[k, 0], pos[k, 2], vel[k, 0], vel[k, 1], vel[k, 2])
-    dl1, _, dh1 = position_rates(pos[k + 1, 0], pos[k + 1, 2], vel[k + 1, 0], vel[k + 1, 1], vel[k + 1, 2])
-    lat = _hermite(pos[k, 0], pos[k + 1, 0], dl0, dl1, h, s)
-    hh = _hermite(pos[k, 2], pos[k + 1, 2], dh0, dh1, h, s)
-    latlon_h[0] = lat
-    latlon_h[1] = hh
-    # the acceleration at the node is the physics evaluated at the node state
-    ballistic_accel(V, lat, hh, model, bp, Vdot)
+        V[i] = _hermite(vel[k, i], vel[k + 1, i], acc[k, i], acc[k + 1, i], h, s)
+    lat = _hermite(pos[k, 0], pos[k + 1, 0], prate[k, 0], prate[k + 1, 0], h, s)
+    hh = _hermite(pos[k, 2], pos[k + 1, 2], prate[k, 2], prate[k + 1, 2], h, s)
+    lh[0] = lat
+    lh[1] = hh
+    Vdot[0], Vdot[1], Vdot[2] = ballistic_accel_xyz(V[0], V[1], V[2], lat, hh, model, bp)
     _velocity_attitude(t, V, Vdot, bp, euler, erate)
 
 
@@ -276,56 +271,59 @@ def _velocity_attitude(t, V, Vdot, bp, euler, erate):
 
 
 @njit
-def _sensor_at(t, euler, erate, V, Vdot, lat, hh, model, omega_r1, omega_r2, alpha0, beta0, gamma0,
-               decoupled, w_s, f_s):
-    """Inertial rate and specific force in S2 at one instant (rad/s, m/s^2)."""
-    Cbn = np.empty((3, 3))
-    Csb = np.empty((3, 3))
-    w_ie = np.empty(3)
-    w_en = np.empty(3)
-    tmp = np.empty(3)
-    wb = np.empty(3)
-    fb = np.empty(3)
-    euler_to_dcm(euler[0], euler[1], euler[2], Cbn)
-    th, ga = euler[0], euler[1]
+def _sensor_at(t, euler, erate, V, Vdot, lat, hh, model, omega_r1, omega_r2, alpha0, beta0, gamma0, decoupled):
+    """Inertial rate and specific force in S2 at one instant: (wx, wy, wz, fx, fy, fz) in rad/s, m/s^2.
+
+    Written with scalars only: this runs three times per IMU sample.
+    """
+    th, ga, ps = euler[0], euler[1], euler[2]
     dth, dga, dps = erate[0], erate[1], erate[2]
     ct, st = math.cos(th), math.sin(th)
     cg, sg = math.cos(ga), math.sin(ga)
-    # omega_nb^b for C_b^n = Rz(psi) Rx(theta) Ry(gamma)
-    wb[0] = cg * dth - sg * ct * dps
-    wb[1] = dga + st * dps
-    wb[2] = sg * dth + cg * ct * dps
-    rates(lat, hh, V[0], V[1], model, w_ie, w_en)
-    for i in range(3):
-        tmp[i] = w_ie[i] + w_en[i]
-    win_b = np.empty(3)
-    mat_t_vec(Cbn, tmp, win_b)
-    for i in range(3):
-        wb[i] += win_b[i]
-    # specific force f^n = dV/dt + (2 w_ie + w_en) x V - g^n,  g^n = (0, 0, -g)
-    wx = 2.0 * w_ie[0] + w_en[0]
-    wy = 2.0 * w_ie[1] + w_en[1]
-    wz = 2.0 * w_ie[2] + w_en[2]
-    fn = np.empty(3)
-    fn[0] = Vdot[0] + (wy * V[2] - wz * V[1])
-    fn[1] = Vdot[1] + (wz * V[0] - wx * V[2])
-    fn[2] = Vdot[2] + (wx * V[1] - wy * V[0]) + gravity(lat, hh, model)
-    mat_t_vec(Cbn, fn, fb)
-    # platform angles and rates
+    cp, sp = math.cos(ps), math.sin(ps)
+    # C_b^n = Rz(psi) Rx(theta) Ry(gamma)
+    c00 = cp * cg - sp * st * sg
+    c01 = -sp * ct
+    c02 = cp * sg + sp * st * cg
+    c10 = sp * cg + cp * st * sg
+    c11 = cp * ct
+    c12 = sp * sg - cp * st * cg
+    c20 = -ct * sg
+    c21 = st
+    c22 = ct * cg
+    ie0, ie1, ie2, en0, en1, en2 = rates_tuple(lat, hh, V[0], V[1], model)
+    # omega_ib^b = omega_nb^b (Euler rates) + C_n^b (w_ie + w_en)
+    i0, i1, i2 = ie0 + en0, ie1 + en1, ie2 + en2
+    wbx = cg * dth - sg * ct * dps + c00 * i0 + c10 * i1 + c20 * i2
+    wby = dga + st * dps + c01 * i0 + c11 * i1 + c21 * i2
+    wbz = sg * dth + cg * ct * dps + c02 * i0 + c12 * i1 + c22 * i2
+    # f^n = dV/dt + (2 w_ie + w_en) x V - g^n,  g^n = (0, 0, -g)
+    wx = 2.0 * ie0 + en0
+    wy = 2.0 * ie1 + en1
+    wz = 2.0 * ie2 + en2
+    fnx = Vdot[0] + (wy * V[2] - wz * V[1])
+    fny = Vdot[1] + (wz * V[0] - wx * V[2])
+    fnz = Vdot[2] + (wx * V[1] - wy * V[0]) + gravity(lat, hh, model)
+    fbx = c00 * fnx + c10 * fny + c20 * fnz
+    fby = c01 * fnx + c11 * fny + c21 * fnz
+    fbz = c02 * fnx + c12 * fny + c22 * fnz
     if decoupled:
-        alpha = alpha0 + omega_r1 * t - (euler[1] - gamma0)
+        alpha = alpha0 + omega_r1 * t - (ga - gamma0)
         dalpha = omega_r1 - dga
     else:
         alpha = alpha0 + omega_r1 * t
         dalpha = omega_r1
     beta = beta0 + omega_r2 * t
-    platform_dcm(alpha, beta, Csb)
-    mat_t_vec(Csb, wb, w_s)
-    mat_t_vec(Csb, fb, f_s)
+    ca, sa = math.cos(alpha), math.sin(alpha)
     cb, sb = math.cos(beta), math.sin(beta)
-    w_s[0] += omega_r2
-    w_s[1] += dalpha * cb
-    w_s[2] -= dalpha * sb
+    # x^S2 = (C_S2^b)^T x^b with C_S2^b = Ry(alpha) Rx(beta)
+    wsx = ca * wbx - sa * wbz + omega_r2
+    wsy = sa * sb * wbx + cb * wby + ca * sb * wbz + dalpha * cb
+    wsz = sa * cb * wbx - sb * wby + ca * cb * wbz - dalpha * sb
+    fsx = ca * fbx - sa * fbz
+    fsy = sa * sb * fbx + cb * fby + ca * sb * fbz
+    fsz = sa * cb * fbx - sb * fby + ca * cb * fbz
+    return wsx, wsy, wsz, fsx, fsy, fsz
 
 
 @njit
@@ -340,9 +338,9 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
     erate = np.empty(3)
     V = np.empty(3)
     Vd = np.empty(3)
-    w_s = np.empty(3)
-    f_s = np.empty(3)
     lh = np.empty(2)
+    acc = np.zeros((n + 1, 3))     # dV/dt at the samples (ballistic Hermite derivatives)
+    prate = np.zeros((n + 1, 3))   # (dlat/dt, dlon/dt, dh/dt) at the samples
     gamma0 = 0.0
     if kind == KIND_SEGMENTS:
         segment_positions(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, pos0, h, n, pos)
@@ -356,8 +354,11 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
             segment_motion(t, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vd)
             vel[k, :] = V
         else:
-            ballistic_accel(vel[k], pos[k, 0], pos[k, 2], model, bp, Vd)
+            Vd[0], Vd[1], Vd[2] = ballistic_accel_xyz(vel[k, 0], vel[k, 1], vel[k, 2], pos[k, 0], pos[k, 2], model, bp)
             _velocity_attitude(t, vel[k], Vd, bp, euler, erate)
+        for i in range(3):
+            acc[k, i] = Vd[i]
+        prate[k, 0], prate[k, 1], prate[k, 2] = position_rates(pos[k, 0], pos[k, 2], vel[k, 0], vel[k, 1], vel[k, 2])
         att[k, :] = euler
         if decoupled:
             enc[k, 0] = alpha0 + omega_r1 * t - (euler[1] - gamma0)
@@ -392,21 +393,19 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
                     s = (t - ta) / h
                     if kind == KIND_SEGMENTS:
                         segment_motion(t, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vd)
-                        rm0 = position_rates(pos[k, 0], pos[k, 2], vel[k, 0], vel[k, 1], vel[k, 2])
-                        rm1 = position_rates(pos[k + 1, 0], pos[k + 1, 2], vel[k + 1, 0], vel[k + 1, 1], vel[k + 1, 2])
-                        lh[0] = _hermite(pos[k, 0], pos[k + 1, 0], rm0[0], rm1[0], h, s)
-                        lh[1] = _hermite(pos[k, 2], pos[k + 1, 2], rm0[2], rm1[2], h, s)
+                        lh[0] = _hermite(pos[k, 0], pos[k + 1, 0], prate[k, 0], prate[k + 1, 0], h, s)
+                        lh[1] = _hermite(pos[k, 2], pos[k + 1, 2], prate[k, 2], prate[k + 1, 2], h, s)
                     else:
-                        _ballistic_motion(t, k, s, h, vel, pos, model, bp, euler, erate, V, Vd, lh)
-                    _sensor_at(t, euler, erate, V, Vd, lh[0], lh[1], model, omega_r1, omega_r2,
-                               alpha0, beta0, gamma0, decoupled, w_s, f_s)
+                        _ballistic_motion(t, k, s, h, vel, pos, acc, prate, model, bp, euler, erate, V, Vd, lh)
+                    wsx, wsy, wsz, fsx, fsy, fsz = _sensor_at(t, euler, erate, V, Vd, lh[0], lh[1], model, omega_r1,
+                                                              omega_r2, alpha0, beta0, gamma0, decoupled)
                     w = half * _GL_W[q]
-                    sth0 += w * w_s[0]
-                    sth1 += w * w_s[1]
-                    sth2 += w * w_s[2]
-                    sv0 += w * f_s[0]
-                    sv1 += w * f_s[1]
-                    sv2 += w * f_s[2]
+                    sth0 += w * wsx
+                    sth1 += w * wsy
+                    sth2 += w * wsz
+                    sv0 += w * fsx
+                    sv1 += w * fsy
+                    sv2 += w * fsz
             if t1 >= tb:
                 break
             t0 = t1
