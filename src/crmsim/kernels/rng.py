@@ -1,4 +1,4 @@
-"""Per-draw noise generator for numba kernels: xoshiro256** with Box-Muller normals.
+"""Per-draw noise generator for numba kernels: xoshiro256** with ziggurat normals.
 
 Each run owns its 4-word state, seeded from numpy's SeedSequence keyed by
 (study seed, draw id), so a run's noise depends on nothing but its draw: not on
@@ -39,16 +39,54 @@ def uniform(s):
     return float(next_u64(s) >> np.uint64(11)) * _INV_2_53
 
 
+def _ziggurat_tables(n_layers=128, r=3.442619855899, v=9.91256303526217e-3):
+    """Layer edges x_i of the normal ziggurat (Marsaglia & Tsang's 128-layer constants).
+
+    Layer 0 is the base strip (width v/f(r), tail beyond r); layer i >= 1 spans
+    heights f(x_i)..f(x_i+1) over [0, x_i]; every layer has area v.
+    """
+    f = lambda x: math.exp(-0.5 * x * x)  # noqa: E731
+    x = np.zeros(n_layers + 1)
+    x[0] = v / f(r)
+    x[1] = r
+    for i in range(1, n_layers - 1):
+        x[i + 1] = math.sqrt(-2.0 * math.log(v / x[i] + f(x[i])))
+    x[n_layers] = 0.0
+    fx = np.exp(-0.5 * x * x)
+    ratio = x[1:] / x[:-1]
+    return x, fx, ratio
+
+
+_ZX, _ZF, _ZRATIO = _ziggurat_tables()
+_ZR = 3.442619855899
+
+
+@njit
+def normal(s):
+    """One N(0, 1) variate (ziggurat; ~99 % of calls take the fast path: one draw, one compare)."""
+    while True:
+        bits = next_u64(s)
+        i = int(bits & np.uint64(127))
+        sign = 1.0 if (bits >> np.uint64(7)) & np.uint64(1) else -1.0
+        u = float(bits >> np.uint64(11)) * _INV_2_53
+        if u < _ZRATIO[i]:
+            return sign * u * _ZX[i]
+        x = u * _ZX[i]
+        if i == 0:
+            # tail beyond r (Marsaglia's method)
+            while True:
+                xt = -math.log(1.0 - uniform(s)) / _ZR
+                yt = -math.log(1.0 - uniform(s))
+                if 2.0 * yt > xt * xt:
+                    return sign * (_ZR + xt)
+        # wedge between x_{i+1} and x_i
+        y = _ZF[i] + uniform(s) * (_ZF[i + 1] - _ZF[i])
+        if y < math.exp(-0.5 * x * x):
+            return sign * x
+
+
 @njit
 def fill_normals(s, out, n):
-    """out[0:n] = independent N(0, 1) variates (Box-Muller, pairs; an odd tail uses one of a pair)."""
-    i = 0
-    while i < n:
-        u1 = 1.0 - uniform(s)          # (0, 1]: log is finite
-        u2 = uniform(s)
-        r = math.sqrt(-2.0 * math.log(u1))
-        a = _TWO_PI * u2
-        out[i] = r * math.cos(a)
-        if i + 1 < n:
-            out[i + 1] = r * math.sin(a)
-        i += 2
+    """out[0:n] = independent N(0, 1) variates."""
+    for i in range(n):
+        out[i] = normal(s)
