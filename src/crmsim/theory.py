@@ -289,54 +289,83 @@ def is_resonant(key: Key, omega_r1: float, omega_r2: float, tol: float = RESONAN
 # =============================================================================== series
 
 
-class Series:
-    """x(t) = sum_k poly[k] t^k + Re(periodic(t)), array-valued (leading axis = ENU).
+def _iterated_exponential(nu: float, depth: int, t: np.ndarray) -> np.ndarray:
+    """E_d(nu, t): the d-fold integral from 0 of exp(i nu s), evaluated without cancellation.
 
-    ``periodic`` contains only non-resonant frequencies, so integration never
-    divides by a vanishing frequency.  Units follow the quantity (rad, m/s, m).
+    E_0 = exp(i nu t), E_d = (exp(z) - sum_{j<d} z^j/j!)/(i nu)^d with z = i nu t.
+    For |z| < 1 the power series t^d sum_j z^j/(j+d)! is used, so that a slow
+    (near-resonant) frequency keeps full precision; E_d -> t^d/d! as nu -> 0.
+    """
+    t = np.asarray(t, dtype=float)
+    z = 1j * nu * t
+    if depth == 0:
+        return np.exp(z)
+    small = np.abs(z) < 1.0
+    out = np.empty(t.shape, dtype=complex)
+    if np.any(small):
+        zs = z[small]
+        acc = np.zeros(zs.shape, dtype=complex)
+        term = np.full(zs.shape, 1.0 / math.factorial(depth), dtype=complex)
+        for j in range(1, 30):  # |z| < 1: 30 terms reach round-off for depth <= 3
+            acc += term
+            term = term * zs / (j + depth)
+        out[small] = acc * t[small] ** depth
+    if np.any(~small):
+        zl = z[~small]
+        head = sum(zl ** j / math.factorial(j) for j in range(depth))
+        out[~small] = (np.exp(zl) - head) / (1j * nu) ** depth
+    return out
+
+
+class Series:
+    """x(t) = sum_k a_k t^k + Re sum_(label, d) c * E_d(nu_label, t), array-valued (leading axis ENU).
+
+    ``poly`` holds the polynomial coming from resonant (constant) forcing terms;
+    ``osc`` maps (frequency label (m, n), integration depth d) to a coefficient,
+    where E_d is the d-fold integral of exp(i nu t) from 0 (see
+    :func:`_iterated_exponential`).  Integration only shifts depths, so nothing is
+    divided until a value or a trend is asked for, and every label in ``osc`` is
+    non-resonant (nu != 0 beyond the tolerance).  Units follow the quantity.
     """
 
-    __slots__ = ("poly", "periodic", "omega_r1", "omega_r2")
+    __slots__ = ("poly", "osc", "shape", "omega_r1", "omega_r2", "_trend")
 
-    def __init__(self, poly: list, periodic: TrigPoly, omega_r1: float, omega_r2: float):
-        self.poly = [np.asarray(a, dtype=complex) for a in poly]
-        self.periodic = periodic
+    def __init__(self, poly: list, osc: Mapping, shape: tuple, omega_r1: float, omega_r2: float):
+        self.shape = tuple(shape)
+        self.poly = [np.asarray(a, dtype=complex).reshape(self.shape) for a in poly] or [np.zeros(self.shape, complex)]
+        self.osc = {k: np.asarray(v, dtype=complex).reshape(self.shape) for k, v in osc.items()}
         self.omega_r1 = omega_r1
         self.omega_r2 = omega_r2
+        self._trend = None
 
     @classmethod
     def from_forcing(cls, forcing: TrigPoly, omega_r1: float, omega_r2: float,
                      tol: float = RESONANCE_TOL) -> "Series":
-        """Split a TrigPoly into its resonant (constant, secular on integration) and periodic parts."""
+        """Split a TrigPoly into its resonant (constant, secular on integration) and oscillating parts."""
         mean = np.zeros(forcing.shape, dtype=complex)
-        periodic = {}
+        osc = {}
         for k, c in forcing.terms.items():
             if is_resonant(k, omega_r1, omega_r2, tol):
                 # A near-resonant term is treated as constant: exp(i nu t) ~ 1 for |nu| t << 1.
                 mean = mean + c
             else:
-                periodic[k] = c
-        return cls([mean], TrigPoly(periodic, forcing.shape), omega_r1, omega_r2)
+                osc[(k, 0)] = c
+        return cls([mean], osc, forcing.shape, omega_r1, omega_r2)
 
-    @property
-    def shape(self) -> tuple:
-        return self.periodic.shape
+    def _nu(self, label: Key) -> float:
+        return label[0] * self.omega_r1 + label[1] * self.omega_r2
 
     def integrate(self) -> "Series":
         """Integral from 0 to t (zero initial value)."""
-        poly = [None] + [a / (k + 1) for k, a in enumerate(self.poly)]
-        const = np.zeros(self.shape, dtype=complex)
-        terms = {}
-        for (m, n), c in self.periodic.terms.items():
-            d = c / (1j * (m * self.omega_r1 + n * self.omega_r2))
-            terms[(m, n)] = d
-            const = const - d
-        poly[0] = const
-        return Series(poly, TrigPoly(terms, self.shape), self.omega_r1, self.omega_r2)
+        poly = [np.zeros(self.shape, complex)] + [a / (k + 1) for k, a in enumerate(self.poly)]
+        osc = {(label, d + 1): c for (label, d), c in self.osc.items()}
+        return Series(poly, osc, self.shape, self.omega_r1, self.omega_r2)
 
     def map(self, fn) -> "Series":
         """Apply a linear map to every coefficient."""
-        return Series([fn(a) for a in self.poly], self.periodic.map(fn), self.omega_r1, self.omega_r2)
+        poly = [fn(a) for a in self.poly]
+        osc = {k: fn(v) for k, v in self.osc.items()}
+        return Series(poly, osc, poly[0].shape, self.omega_r1, self.omega_r2)
 
     def cross_left(self, vector) -> "Series":
         """vector x (this), acting on the leading (ENU) axis."""
@@ -344,65 +373,91 @@ class Series:
         return self.map(lambda a: np.tensordot(s, a, axes=(1, 0)))
 
     def __add__(self, other: "Series") -> "Series":
+        shape = np.broadcast_shapes(self.shape, other.shape)
         n = max(len(self.poly), len(other.poly))
-        zero = np.zeros(np.broadcast_shapes(self.shape, other.shape), dtype=complex)
+        zero = np.zeros(shape, dtype=complex)
         poly = [(self.poly[k] if k < len(self.poly) else zero) + (other.poly[k] if k < len(other.poly) else zero)
                 for k in range(n)]
-        return Series(poly, self.periodic + other.periodic, self.omega_r1, self.omega_r2)
+        osc = dict(self.osc)
+        for k, v in other.osc.items():
+            osc[k] = osc[k] + v if k in osc else v
+        return Series(poly, osc, shape, self.omega_r1, self.omega_r2)
 
     def __neg__(self) -> "Series":
         return self.map(lambda a: -a)
 
-    # --- evaluation
+    # --- trend decomposition
+    def trend_coefficients(self) -> list:
+        """Complex polynomial coefficients [a_0, a_1, ...] of the trend (secular + constant part).
+
+        E_d(nu, t) = exp(i nu t)/(i nu)^d - sum_{j<d} t^j (i nu)^(j-d)/j!: the sum is
+        the term's contribution to the trend, the first part is purely periodic.
+        """
+        if self._trend is None:
+            depth = max([d for (_, d) in self.osc] + [0])
+            n = max(len(self.poly), depth)
+            coef = [np.zeros(self.shape, complex) for _ in range(n)]
+            for k, a in enumerate(self.poly):
+                coef[k] = coef[k] + a
+            for (label, d), c in self.osc.items():
+                inu = 1j * self._nu(label)
+                for j in range(d):
+                    coef[j] = coef[j] - c * inu ** (j - d) / math.factorial(j)
+            self._trend = coef
+        return self._trend
+
     def coefficients(self) -> list:
         """Real polynomial coefficients [a_0, a_1, ...] of the trend."""
-        return [a.real.copy() for a in self.poly]
+        return [a.real.copy() for a in self.trend_coefficients()]
 
     def coefficient(self, k: int) -> np.ndarray:
-        return self.poly[k].real.copy() if k < len(self.poly) else np.zeros(self.shape)
+        coef = self.trend_coefficients()
+        return coef[k].real.copy() if k < len(coef) else np.zeros(self.shape)
+
+    def _poly_eval(self, t, weights) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        out = np.zeros(t.shape + self.shape)
+        for k, a in enumerate(self.trend_coefficients()):
+            w = weights(k, t)
+            if w is not None:
+                out += np.multiply.outer(w, a.real)
+        return out
 
     def trend(self, t) -> np.ndarray:
         """Secular + constant part at t (s)."""
-        t = np.asarray(t, dtype=float)
-        out = np.zeros(t.shape + self.shape)
-        for k, a in enumerate(self.poly):
-            out += np.multiply.outer(t ** k, a.real)
-        return out
+        return self._poly_eval(t, lambda k, t: t ** k)
 
     def secular(self, t) -> np.ndarray:
         """Secular part only (powers t^k, k >= 1): the exact value at whole periods t = nT."""
+        return self._poly_eval(t, lambda k, t: t ** k if k else None)
+
+    def trend_mean(self, t) -> np.ndarray:
+        """Mean of the trend over [0, t]; the exact time average when t is a whole number of periods."""
+        return self._poly_eval(t, lambda k, t: t ** k / (k + 1))
+
+    def at(self, t) -> np.ndarray:
+        """Exact first-order value at t (s)."""
         t = np.asarray(t, dtype=float)
-        out = np.zeros(t.shape + self.shape)
-        for k, a in enumerate(self.poly[1:], start=1):
-            out += np.multiply.outer(t ** k, a.real)
-        return out
+        out = np.zeros(t.shape + self.shape, dtype=complex)
+        for k, a in enumerate(self.poly):
+            out += np.multiply.outer(t ** k, a)
+        for (label, d), c in self.osc.items():
+            out += np.multiply.outer(_iterated_exponential(self._nu(label), d, t), c)
+        return out.real
 
     def exact_mean(self, t: float) -> np.ndarray:
         """Exact time average of the first-order value over [0, t] (t > 0)."""
         return self.integrate().at(t) / t
 
     def slowest_period(self) -> float:
-        """Longest period 2 pi/|nu| among the periodic terms (s); 0 when there are none."""
-        nus = [abs(m * self.omega_r1 + n * self.omega_r2) for (m, n) in self.periodic.terms]
+        """Longest period 2 pi/|nu| among the oscillating terms (s); 0 when there are none."""
+        nus = [abs(self._nu(label)) for (label, _) in self.osc]
         return 2.0 * math.pi / min(nus) if nus else 0.0
 
-    def at(self, t) -> np.ndarray:
-        """Exact first-order value at t (s): trend plus periodic part."""
-        return self.trend(t) + self.periodic.evaluate(t, self.omega_r1, self.omega_r2)
-
-    def trend_mean(self, t) -> np.ndarray:
-        """Mean of the trend over [0, t]; the exact time average when t is a whole number of periods."""
-        t = np.asarray(t, dtype=float)
-        out = np.zeros(t.shape + self.shape)
-        for k, a in enumerate(self.poly):
-            out += np.multiply.outer(t ** k / (k + 1), a.real)
-        return out
-
     def growth_order(self, rtol: float = 1e-9) -> int:
-        """Highest power of t with a coefficient that is not negligible (relative to all coefficients)."""
-        mags = [float(np.max(np.abs(a.real), initial=0.0)) for a in self.poly]
-        per = max((float(np.max(np.abs(c))) for c in self.periodic.terms.values()), default=0.0)
-        scale = max(mags + [per])
+        """Highest power of t with a non-negligible trend coefficient (relative to all coefficients)."""
+        mags = [float(np.max(np.abs(a.real), initial=0.0)) for a in self.trend_coefficients()]
+        scale = max(mags + [0.0])
         order = 0
         for k, mag in enumerate(mags):
             if k > 0 and mag > rtol * scale:
@@ -411,7 +466,7 @@ class Series:
 
 
 def _zero_series(shape, omega_r1, omega_r2) -> Series:
-    return Series([np.zeros(shape)], TrigPoly({}, shape), omega_r1, omega_r2)
+    return Series([np.zeros(shape)], {}, shape, omega_r1, omega_r2)
 
 
 # =============================================================================== errors and predictions

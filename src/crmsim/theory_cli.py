@@ -184,7 +184,7 @@ def run(args) -> int:
                               "rows": json.loads(df[cols].to_json(orient="records"))}))
             return 0
         print(f"K scan at omega_r1 = {w1_dps:g} deg/s, IMU '{spec.name}' ({df.attrs['statistic']}), "
-              f"prediction (trend) at {duration:g} s")
+              f"prediction at {duration:g} s (auto: exact at whole periods, else trend)")
         with _pandas_display():
             print(df[cols].to_string(index=False, float_format=lambda x: f"{x:.4g}"))
         print(f"best K (smallest {df.attrs['best_k_column']}, feasible only): {df.attrs['best_k']:g}, "
