@@ -22,7 +22,7 @@ M_RATIO = 0.00344978650684          # omega^2 a^2 b / GM
 G_SIMPLIFIED = 9.80665
 
 
-@njit
+@njit(inline="always")
 def radii(lat):
     """(R_M meridian, R_N prime vertical) radii of curvature (m)."""
     s = math.sin(lat)
@@ -32,7 +32,7 @@ def radii(lat):
     return rm, rn
 
 
-@njit
+@njit(inline="always")
 def gravity(lat, h, model):
     """Magnitude of normal gravity (m/s^2), pointing down (-U)."""
     if model == EARTH_SIMPLIFIED:
@@ -59,14 +59,14 @@ def rates(lat, h, vE, vN, model, w_ie, w_en):
     w_en[2] = vE * math.tan(lat) / (rn + h)
 
 
-@njit
+@njit(inline="always")
 def position_rates(lat, h, vE, vN, vU):
     """(dlat/dt, dlon/dt, dh/dt) from ENU velocity (rad/s, rad/s, m/s)."""
     rm, rn = radii(lat)
     return vN / (rm + h), vE / ((rn + h) * math.cos(lat)), vU
 
 
-@njit
+@njit(inline="always")
 def rates_tuple(lat, h, vE, vN, model):
     """(w_ie E, N, U, w_en E, N, U) as scalars (rad/s); no array allocation in hot loops."""
     if model == EARTH_SIMPLIFIED:

@@ -92,7 +92,7 @@ def init_gauss_markov(rng_state, z, gsig, asig, gm_g, gm_a):
         gm_a[i] = asig * z[3 + i]
 
 
-@njit
+@njit(inline="always")
 def measure_sample(dth_j, dv_j, Mg, bg, Ma, ba, h, sig_gw, sig_aw, has_white, has_gm,
                    gm_g, gm_a, gphi, aphi, g_drive, a_drive, rng_state, z, out_a, out_v):
     """One IMU sample as the sensor reports it: M @ true + bias * h + white noise.

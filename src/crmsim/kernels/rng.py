@@ -14,12 +14,12 @@ _TWO_PI = 2.0 * math.pi
 _INV_2_53 = 1.0 / 9007199254740992.0
 
 
-@njit
+@njit(inline="always")
 def _rotl(x, k):
     return (x << np.uint64(k)) | (x >> np.uint64(64 - k))
 
 
-@njit
+@njit(inline="always")
 def next_u64(s):
     """Advance the xoshiro256** state s (uint64[4]) and return 64 random bits."""
     result = _rotl(s[1] * np.uint64(5), 7) * np.uint64(9)
@@ -33,7 +33,7 @@ def next_u64(s):
     return result
 
 
-@njit
+@njit(inline="always")
 def uniform(s):
     """Uniform double in [0, 1) with 53 random bits."""
     return float(next_u64(s) >> np.uint64(11)) * _INV_2_53
@@ -61,7 +61,7 @@ _ZX, _ZF, _ZRATIO = _ziggurat_tables()
 _ZR = 3.442619855899
 
 
-@njit
+@njit(inline="always")
 def normal(s):
     """One N(0, 1) variate (ziggurat; ~99 % of calls take the fast path: one draw, one compare)."""
     while True:

@@ -13,7 +13,7 @@ import numpy as np
 from .._jit import njit
 
 
-@njit
+@njit(inline="always")
 def mat_mul(A, B, out):
     """out = A @ B (out must not alias A or B)."""
     for i in range(3):
@@ -21,7 +21,7 @@ def mat_mul(A, B, out):
             out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
 
 
-@njit
+@njit(inline="always")
 def mat_mul_tn(A, B, out):
     """out = A.T @ B."""
     for i in range(3):
@@ -29,7 +29,7 @@ def mat_mul_tn(A, B, out):
             out[i, j] = A[0, i] * B[0, j] + A[1, i] * B[1, j] + A[2, i] * B[2, j]
 
 
-@njit
+@njit(inline="always")
 def mat_mul_nt(A, B, out):
     """out = A @ B.T."""
     for i in range(3):
@@ -37,7 +37,7 @@ def mat_mul_nt(A, B, out):
             out[i, j] = A[i, 0] * B[j, 0] + A[i, 1] * B[j, 1] + A[i, 2] * B[j, 2]
 
 
-@njit
+@njit(inline="always")
 def mat_vec(A, v, out):
     """out = A @ v."""
     x, y, z = v[0], v[1], v[2]
@@ -46,7 +46,7 @@ def mat_vec(A, v, out):
     out[2] = A[2, 0] * x + A[2, 1] * y + A[2, 2] * z
 
 
-@njit
+@njit(inline="always")
 def mat_t_vec(A, v, out):
     """out = A.T @ v."""
     x, y, z = v[0], v[1], v[2]
@@ -55,7 +55,7 @@ def mat_t_vec(A, v, out):
     out[2] = A[0, 2] * x + A[1, 2] * y + A[2, 2] * z
 
 
-@njit
+@njit(inline="always")
 def cross(a, b, out):
     """out = a x b (out must not alias a or b)."""
     out[0] = a[1] * b[2] - a[2] * b[1]
@@ -63,7 +63,7 @@ def cross(a, b, out):
     out[2] = a[0] * b[1] - a[1] * b[0]
 
 
-@njit
+@njit(inline="always")
 def euler_to_dcm(theta, gamma, psi, C):
     """C_b^n = R_z(psi) R_x(theta) R_y(gamma) (pitch theta, roll gamma, yaw psi; rad)."""
     ct, st = math.cos(theta), math.sin(theta)
@@ -93,7 +93,7 @@ def dcm_to_euler(C, out):
     out[2] = math.atan2(-C[0, 1], C[1, 1])
 
 
-@njit
+@njit(inline="always")
 def platform_dcm(alpha, beta, C):
     """C_S2^b = R_y(alpha) R_x(beta): platform A about Y_b, then B about X_S1 (rad)."""
     ca, sa = math.cos(alpha), math.sin(alpha)
@@ -109,7 +109,7 @@ def platform_dcm(alpha, beta, C):
     C[2, 2] = ca * cb
 
 
-@njit
+@njit(inline="always")
 def rotvec_to_dcm(phi, C):
     """C = exp([phi x]) (Rodrigues, exact; series near zero)."""
     x, y, z = phi[0], phi[1], phi[2]
