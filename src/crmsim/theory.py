@@ -1131,17 +1131,41 @@ def _spec_components(spec: ImuSpec) -> list:
 
 
 def _stack_errors(errs: list) -> dict:
+    """Stack a list of SensorErrors into arrays with a leading sample axis."""
     return {"gyro_bias": np.array([e.gyro_bias for e in errs]),
-            "gyro_matrix": np.array([e.gyro_matrix for e in errs]),
             "accel_bias": np.array([e.accel_bias for e in errs]),
-            "accel_matrix": np.array([e.accel_matrix for e in errs])}
+            "gyro_sf": np.array([e.gyro_scale_factor for e in errs]),
+            "accel_sf": np.array([e.accel_scale_factor for e in errs]),
+            "gyro_mis": np.array([e.gyro_misalignment for e in errs]),
+            "accel_mis": np.array([e.accel_misalignment for e in errs])}
 
 
-def _apply_maps(maps: dict, stacked: dict) -> np.ndarray:
-    """(n_errors, 3) outputs from per-source tensors and stacked error arrays."""
+def _term_weights(stacked: dict, term: str) -> dict:
+    """Per-source weight arrays (leading sample axis) of one error group, or of all ('total')."""
+    n = len(stacked["gyro_bias"])
+    zeros_v, zeros_m = np.zeros((n, 3)), np.zeros((n, 3, 3))
+
+    def diag(v):
+        out = np.zeros((n, 3, 3))
+        out[:, [0, 1, 2], [0, 1, 2]] = v
+        return out
+
+    use = {"bias", "scale_factor", "installation"} if term == "total" else {term}
+    return {
+        "gyro_bias": stacked["gyro_bias"] if "bias" in use else zeros_v,
+        "accel_bias": stacked["accel_bias"] if "bias" in use else zeros_v,
+        "gyro_matrix": (diag(stacked["gyro_sf"]) if "scale_factor" in use else zeros_m)
+        + (stacked["gyro_mis"] if "installation" in use else zeros_m),
+        "accel_matrix": (diag(stacked["accel_sf"]) if "scale_factor" in use else zeros_m)
+        + (stacked["accel_mis"] if "installation" in use else zeros_m),
+    }
+
+
+def _apply_maps(maps: dict, weights: dict) -> np.ndarray:
+    """(n_samples, 3) outputs from per-source tensors and per-source weight arrays."""
     total = 0.0
     for name, tensor in maps.items():
-        w = stacked[name]  # (S, ...)
+        w = weights[name]  # (S, ...)
         sub = "abc,sbc->sa" if w.ndim == 3 else "ab,sb->sa"
         total = total + np.einsum(sub, tensor, w)
     return total
@@ -1197,28 +1221,20 @@ def k_scan(omega_r1: float, k_grid: Iterable[float], imu_spec, duration: float, 
     nominal = SensorErrors.from_spec(spec)
     if spec.distribution == "fixed":
         stat = "fixed"
-        sample_sets = {term: [nominal.only(term)] for term in SCAN_TERMS[:-1]}
-        sample_sets["total"] = [nominal]
+        samples = [nominal]
+        weights = {term: _term_weights(_stack_errors(samples), term) for term in SCAN_TERMS}
     elif statistic == "rms":
+        # Exact RMS: the outputs are linear in independent N(0, 1) variates, one per error constant,
+        # so the mean square is the sum of the squared responses to each constant at its sigma.
         stat = "rms"
-        comps = _spec_components(spec)
-        groups = {"bias": [], "scale_factor": [], "installation": []}
-        for c in comps:
-            for g in groups:
-                if any(np.any(getattr(c.only(g), a)) for a in
-                       ("gyro_bias", "accel_bias", "gyro_scale_factor", "accel_scale_factor",
-                        "gyro_misalignment", "accel_misalignment")):
-                    groups[g].append(c)
-        sample_sets = dict(groups)
-        sample_sets["total"] = comps
+        stacked = _stack_errors(_spec_components(spec) or [SensorErrors()])
+        weights = {term: _term_weights(stacked, term) for term in SCAN_TERMS}
     else:
         stat = "mean_norm"
         if not isinstance(n_samples, int) or n_samples < 1:
             raise ConfigError("n_samples", n_samples, "an integer >= 1")
-        draws = [SensorErrors.from_draw(draw_imu(spec, seed, i)) for i in range(n_samples)]
-        sample_sets = {term: [d.only(term) for d in draws] for term in SCAN_TERMS[:-1]}
-        sample_sets["total"] = draws
-    stacked = {term: _stack_errors(errs or [SensorErrors()]) for term, errs in sample_sets.items()}
+        stacked = _stack_errors([SensorErrors.from_draw(draw_imu(spec, seed, i)) for i in range(n_samples)])
+        weights = {term: _term_weights(stacked, term) for term in SCAN_TERMS}
 
     rows = []
     for k in ks:
@@ -1234,8 +1250,8 @@ def k_scan(omega_r1: float, k_grid: Iterable[float], imu_spec, duration: float, 
         phi_map = model.linear_map("phi_mean", dur, mode)
         dp_map = model.linear_map("dp", dur, mode)
         for term in SCAN_TERMS:
-            phi = _apply_maps(phi_map, stacked[term])
-            dp = _apply_maps(dp_map, stacked[term])
+            phi = _apply_maps(phi_map, weights[term])
+            dp = _apply_maps(dp_map, weights[term])
             phi_n = np.linalg.norm(phi, axis=1)
             hor = np.hypot(dp[:, 0], dp[:, 1])
             up = dp[:, 2]

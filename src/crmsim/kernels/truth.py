@@ -326,6 +326,64 @@ def _sensor_at(t, euler, erate, V, Vdot, lat, hh, model, omega_r1, omega_r2, alp
     return wsx, wsy, wsz, fsx, fsy, fsz
 
 
+@njit(inline="always")
+def _rot_small(c, s, x):
+    """(cos(a + x), sin(a + x)) from (cos a, sin a): series for small x, exact trig otherwise."""
+    if abs(x) < 0.05:
+        # truncation < x^10/10! < 3e-20: exact to rounding, no trig call
+        x2 = x * x
+        cx = 1.0 - 0.5 * x2 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)))
+        sx = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0))))
+    else:
+        cx = math.cos(x)
+        sx = math.sin(x)
+    return c * cx - s * sx, s * cx + c * sx
+
+
+@njit(inline="always")
+def _sensor_trig(ct, st, cg, sg, cp, sp, dth, dga, dps, vE, vN, vU, aE, aN, aU,
+                 g, ie0, ie1, ie2, en0, en1, en2, ca, sa, cb, sb, dalpha, omega_r2):
+    """Inertial rate and specific force in S2 from the trig of the attitude and platform angles.
+
+    (theta, gamma, psi) attitude of C_b^n with rates (dth, dga, dps); V, dV/dt (ENU);
+    g and the Earth/transport rates at that instant; (alpha, beta) platform angles with
+    d(alpha)/dt = dalpha and d(beta)/dt = omega_r2.  Returns (wx, wy, wz, fx, fy, fz) in S2.
+    """
+    # C_b^n = Rz(psi) Rx(theta) Ry(gamma)
+    c00 = cp * cg - sp * st * sg
+    c01 = -sp * ct
+    c02 = cp * sg + sp * st * cg
+    c10 = sp * cg + cp * st * sg
+    c11 = cp * ct
+    c12 = sp * sg - cp * st * cg
+    c20 = -ct * sg
+    c21 = st
+    c22 = ct * cg
+    # omega_ib^b = omega_nb^b (Euler rates) + C_n^b (w_ie + w_en)
+    i0, i1, i2 = ie0 + en0, ie1 + en1, ie2 + en2
+    wbx = cg * dth - sg * ct * dps + c00 * i0 + c10 * i1 + c20 * i2
+    wby = dga + st * dps + c01 * i0 + c11 * i1 + c21 * i2
+    wbz = sg * dth + cg * ct * dps + c02 * i0 + c12 * i1 + c22 * i2
+    # f^n = dV/dt + (2 w_ie + w_en) x V - g^n,  g^n = (0, 0, -g)
+    wx = 2.0 * ie0 + en0
+    wy = 2.0 * ie1 + en1
+    wz = 2.0 * ie2 + en2
+    fnx = aE + (wy * vU - wz * vN)
+    fny = aN + (wz * vE - wx * vU)
+    fnz = aU + (wx * vN - wy * vE) + g
+    fbx = c00 * fnx + c10 * fny + c20 * fnz
+    fby = c01 * fnx + c11 * fny + c21 * fnz
+    fbz = c02 * fnx + c12 * fny + c22 * fnz
+    # x^S2 = (C_S2^b)^T x^b with C_S2^b = Ry(alpha) Rx(beta); plus omega_bS2^S2
+    wsx = ca * wbx - sa * wbz + omega_r2
+    wsy = sa * sb * wbx + cb * wby + ca * sb * wbz + dalpha * cb
+    wsz = sa * cb * wbx - sb * wby + ca * cb * wbz - dalpha * sb
+    fsx = ca * fbx - sa * fbz
+    fsy = sa * sb * fbx + cb * fby + ca * sb * fbz
+    fsz = sa * cb * fbx - sb * fby + ca * cb * fbz
+    return wsx, wsy, wsz, fsx, fsy, fsz
+
+
 @njit
 def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos0, h, n, model,
                    omega_r1, omega_r2, alpha0, beta0, decoupled, att, vel, pos, enc, dth, dv):
@@ -333,21 +391,26 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
 
     For KIND_BALLISTIC, ``vel`` and ``pos`` must already hold the RK4 flight
     (see ballistic_integrate); for KIND_SEGMENTS they are computed here.
+
+    Speed: per quadrature piece the trig of every angle is evaluated once at
+    the middle node; the outer nodes rotate it by the (small) angle change.
+    Gravity, Earth and transport rates and air density vary by parts in 1e-9
+    over a sample: they are evaluated at the samples and interpolated linearly
+    at the nodes (interpolation error ~1e-13 relative at 1 kHz).
     """
     euler = np.empty(3)
     erate = np.empty(3)
     V = np.empty(3)
     Vd = np.empty(3)
-    lh = np.empty(2)
-    acc = np.zeros((n + 1, 3))     # dV/dt at the samples (ballistic Hermite derivatives)
-    prate = np.zeros((n + 1, 3))   # (dlat/dt, dlon/dt, dh/dt) at the samples
+    # per-sample slowly varying terms: g, w_ie (3), w_en (3), air density
+    slow = np.zeros((n + 1, 8))
+    acc = np.zeros((n + 1, 3))
     gamma0 = 0.0
     if kind == KIND_SEGMENTS:
         segment_positions(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, pos0, h, n, pos)
         gamma0 = seg_att0[0, 1]
     else:
         gamma0 = bp[BP_GAMMA0]
-    # states at the samples
     for k in range(n + 1):
         t = k * h
         if kind == KIND_SEGMENTS:
@@ -356,16 +419,22 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
         else:
             Vd[0], Vd[1], Vd[2] = ballistic_accel_xyz(vel[k, 0], vel[k, 1], vel[k, 2], pos[k, 0], pos[k, 2], model, bp)
             _velocity_attitude(t, vel[k], Vd, bp, euler, erate)
+            slow[k, 7] = air_density(pos[k, 2], bp)
         for i in range(3):
             acc[k, i] = Vd[i]
-        prate[k, 0], prate[k, 1], prate[k, 2] = position_rates(pos[k, 0], pos[k, 2], vel[k, 0], vel[k, 1], vel[k, 2])
         att[k, :] = euler
         if decoupled:
             enc[k, 0] = alpha0 + omega_r1 * t - (euler[1] - gamma0)
         else:
             enc[k, 0] = alpha0 + omega_r1 * t
         enc[k, 1] = beta0 + omega_r2 * t
-    # increments
+        slow[k, 0] = gravity(pos[k, 0], pos[k, 2], model)
+        (slow[k, 1], slow[k, 2], slow[k, 3], slow[k, 4], slow[k, 5],
+         slow[k, 6]) = rates_tuple(pos[k, 0], pos[k, 2], vel[k, 0], vel[k, 1], model)
+    drag_on = bp[BP_DRAG_ON] > 0.0
+    kdrag = 0.5 * bp[BP_CDS] / bp[BP_MASS]
+    spin_decay = bp[BP_SPIN_DECAY]
+    gl_d = math.sqrt(0.6)
     ib = 0
     nb = bnd.shape[0]
     for k in range(n):
@@ -388,17 +457,96 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
             half = 0.5 * (t1 - t0)
             mid = 0.5 * (t1 + t0)
             if half > 0.0:
+                d = half * gl_d
+                if kind == KIND_SEGMENTS:
+                    i = _segment_index(seg_t0, mid)
+                    tau = mid - seg_t0[i]
+                    dth_r, dga_r, dps_r = seg_rate[i, 0], seg_rate[i, 1], seg_rate[i, 2]
+                    th_m = seg_att0[i, 0] + dth_r * tau
+                    ga_m = seg_att0[i, 1] + dga_r * tau
+                    ps_m = seg_att0[i, 2] + dps_r * tau
+                    ct_m, st_m = math.cos(th_m), math.sin(th_m)
+                    cg_m, sg_m = math.cos(ga_m), math.sin(ga_m)
+                    cp_m, sp_m = math.cos(ps_m), math.sin(ps_m)
+                    v_m = seg_v0[i] + seg_a[i] * tau
+                    a_seg = seg_a[i]
+                    ga_rate_m = dga_r
+                else:
+                    ga_m = bp[BP_GAMMA0] + bp[BP_SPIN0] * mid - 0.5 * spin_decay * mid * mid
+                    ga_rate_m = bp[BP_SPIN0] - spin_decay * mid
+                    cg_m, sg_m = math.cos(ga_m), math.sin(ga_m)
+                if decoupled:
+                    al_m = alpha0 + omega_r1 * mid - (ga_m - gamma0)
+                else:
+                    al_m = alpha0 + omega_r1 * mid
+                be_m = beta0 + omega_r2 * mid
+                ca_m, sa_m = math.cos(al_m), math.sin(al_m)
+                cb_m, sb_m = math.cos(be_m), math.sin(be_m)
                 for q in range(3):
-                    t = mid + half * _GL_X[q]
+                    x = _GL_X[q] / gl_d          # -1, 0, +1
+                    delta = x * d                # node offset from mid (s)
+                    t = mid + delta
                     s = (t - ta) / h
+                    # roll angle change over delta (quadratic for the decaying spin)
                     if kind == KIND_SEGMENTS:
-                        segment_motion(t, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vd)
-                        lh[0] = _hermite(pos[k, 0], pos[k + 1, 0], prate[k, 0], prate[k + 1, 0], h, s)
-                        lh[1] = _hermite(pos[k, 2], pos[k + 1, 2], prate[k, 2], prate[k + 1, 2], h, s)
+                        dgam = dga_r * delta
+                        dga_node = dga_r
                     else:
-                        _ballistic_motion(t, k, s, h, vel, pos, acc, prate, model, bp, euler, erate, V, Vd, lh)
-                    wsx, wsy, wsz, fsx, fsy, fsz = _sensor_at(t, euler, erate, V, Vd, lh[0], lh[1], model, omega_r1,
-                                                              omega_r2, alpha0, beta0, gamma0, decoupled)
+                        dgam = ga_rate_m * delta - 0.5 * spin_decay * delta * delta
+                        dga_node = ga_rate_m - spin_decay * delta
+                    cg, sg = _rot_small(cg_m, sg_m, dgam)
+                    if decoupled:
+                        dal = omega_r1 * delta - dgam
+                        dalpha = omega_r1 - dga_node
+                    else:
+                        dal = omega_r1 * delta
+                        dalpha = omega_r1
+                    ca, sa = _rot_small(ca_m, sa_m, dal)
+                    cb, sb = _rot_small(cb_m, sb_m, omega_r2 * delta)
+                    # slowly varying terms, linear in s between the samples
+                    gq = slow[k, 0] + s * (slow[k + 1, 0] - slow[k, 0])
+                    ie0 = slow[k, 1] + s * (slow[k + 1, 1] - slow[k, 1])
+                    ie1 = slow[k, 2] + s * (slow[k + 1, 2] - slow[k, 2])
+                    ie2 = slow[k, 3] + s * (slow[k + 1, 3] - slow[k, 3])
+                    en0 = slow[k, 4] + s * (slow[k + 1, 4] - slow[k, 4])
+                    en1 = slow[k, 5] + s * (slow[k + 1, 5] - slow[k, 5])
+                    en2 = slow[k, 6] + s * (slow[k + 1, 6] - slow[k, 6])
+                    if kind == KIND_SEGMENTS:
+                        ct, st = _rot_small(ct_m, st_m, dth_r * delta)
+                        cp, sp = _rot_small(cp_m, sp_m, dps_r * delta)
+                        v = v_m + a_seg * delta
+                        ux, uy, uz = -sp * ct, cp * ct, st
+                        vE, vN, vU = v * ux, v * uy, v * uz
+                        aE = a_seg * ux + v * (-cp * ct * dps_r + sp * st * dth_r)
+                        aN = a_seg * uy + v * (-sp * ct * dps_r - cp * st * dth_r)
+                        aU = a_seg * uz + v * (ct * dth_r)
+                        dth_n, dps_n = dth_r, dps_r
+                    else:
+                        vE = _hermite(vel[k, 0], vel[k + 1, 0], acc[k, 0], acc[k + 1, 0], h, s)
+                        vN = _hermite(vel[k, 1], vel[k + 1, 1], acc[k, 1], acc[k + 1, 1], h, s)
+                        vU = _hermite(vel[k, 2], vel[k + 1, 2], acc[k, 2], acc[k + 1, 2], h, s)
+                        speed = math.sqrt(vE * vE + vN * vN + vU * vU)
+                        kk = 0.0
+                        if drag_on:
+                            rho = slow[k, 7] + s * (slow[k + 1, 7] - slow[k, 7])
+                            kk = kdrag * rho * speed
+                        wx = 2.0 * ie0 + en0
+                        wy = 2.0 * ie1 + en1
+                        wz = 2.0 * ie2 + en2
+                        aE = -kk * vE - (wy * vU - wz * vN)
+                        aN = -kk * vN - (wz * vE - wx * vU)
+                        aU = -kk * vU - (wx * vN - wy * vE) - gq
+                        # attitude along the velocity, without trig
+                        vh2 = vE * vE + vN * vN
+                        vh = math.sqrt(vh2)
+                        ct, st = vh / speed, vU / speed
+                        cp, sp = vN / vh, -vE / vh
+                        vhdot = (vE * aE + vN * aN) / vh
+                        dth_n = (vh * aU - vU * vhdot) / (speed * speed)
+                        dps_n = (vE * aN - vN * aE) / vh2
+                    wsx, wsy, wsz, fsx, fsy, fsz = _sensor_trig(
+                        ct, st, cg, sg, cp, sp, dth_n, dga_node, dps_n, vE, vN, vU, aE, aN, aU,
+                        gq, ie0, ie1, ie2, en0, en1, en2, ca, sa, cb, sb, dalpha, omega_r2)
                     w = half * _GL_W[q]
                     sth0 += w * wsx
                     sth1 += w * wsy
