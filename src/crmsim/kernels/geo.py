@@ -33,6 +33,14 @@ def radii(lat):
 
 
 @njit(inline="always")
+def radii_sc(sl):
+    """(R_M, R_N) from sin(lat)."""
+    w = 1.0 - E2 * sl * sl
+    rn = A / math.sqrt(w)
+    return rn * (1.0 - E2) / w, rn
+
+
+@njit(inline="always")
 def gravity(lat, h, model):
     """Magnitude of normal gravity (m/s^2), pointing down (-U)."""
     if model == EARTH_SIMPLIFIED:
@@ -77,4 +85,24 @@ def rates_tuple(lat, h, vE, vN, model):
     rn = A / math.sqrt(w)
     rm = rn * (1.0 - E2) / w
     return (0.0, OMEGA_IE * cl, OMEGA_IE * sl,
+            -vN / (rm + h), vE / (rn + h), vE * sl / (cl * (rn + h)))
+
+
+@njit(inline="always")
+def nav_terms(sl, cl, h, vE, vN, model):
+    """Everything the navigation needs from the Earth model at one point, from sin/cos(lat).
+
+    Returns (R_M, R_N, g, w_ie N, w_ie U, w_en E, w_en N, w_en U); one square root,
+    no trig (the caller holds sin and cos of the latitude).
+    """
+    w = 1.0 - E2 * sl * sl
+    sw = math.sqrt(w)
+    rn = A / sw
+    rm = rn * (1.0 - E2) / w
+    if model == EARTH_SIMPLIFIED:
+        return rm, rn, G_SIMPLIFIED, 0.0, 0.0, 0.0, 0.0, 0.0
+    s2 = sl * sl
+    g0 = GE * (1.0 + K_SOMIGLIANA * s2) / sw
+    g = g0 * (1.0 - 2.0 / A * (1.0 + F + M_RATIO - 2.0 * F * s2) * h + 3.0 * h * h / (A * A))
+    return (rm, rn, g, OMEGA_IE * cl, OMEGA_IE * sl,
             -vN / (rm + h), vE / (rn + h), vE * sl / (cl * (rn + h)))

@@ -22,10 +22,10 @@ import math
 import numpy as np
 
 from .._jit import njit
-from .geo import gravity, radii, rates_tuple
+from .geo import nav_terms, radii, radii_sc
 from .rng import fill_normals
 from .rotation import (dcm_to_euler, dcm_to_rotvec, euler_to_dcm, mat_mul, mat_mul_nt,
-                       mat_vec, orthonormalize, platform_dcm, rotvec_to_dcm, wrap_pi)
+                       mat_vec, orthonormalize, platform_dcm, rot_small, rotvec_to_dcm, wrap_pi)
 
 # quantity index in the statistics / time-series arrays (SI: rad, m/s, m)
 Q_PHI_E, Q_PHI_N, Q_PHI_U = 0, 1, 2
@@ -274,11 +274,13 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
             # no history yet (or half step): first-order mid-point
             vEm, vNm, vUm = V[0], V[1], V[2]
             latm, hm = P[0], P[2]
-        ie0, ie1, ie2, en0, en1, en2 = rates_tuple(latm, hm, vEm, vNm, model)
+        slm = math.sin(latm)
+        clm = math.cos(latm)
+        rm, rn, g, ie1, ie2, en0, en1, en2 = nav_terms(slm, clm, hm, vEm, vNm, model)
+        ie0 = 0.0
         zeta[0] = (ie0 + en0) * T
         zeta[1] = (ie1 + en1) * T
         zeta[2] = (ie2 + en2) * T
-        g = gravity(latm, hm, model)
         # --- velocity
         mat_vec(C, dvs, dvn)
         zx, zy, zz = zeta[0], zeta[1], zeta[2]
@@ -304,11 +306,11 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
         # --- position (trapezoidal, mid-point radii)
         P[2] = Pold[2] + 0.5 * (Vold[2] + V[2]) * T
         hbar = 0.5 * (Pold[2] + P[2])
-        rm, rn = radii(latm)
         P[0] = Pold[0] + 0.5 * (Vold[1] + V[1]) * T / (rm + hbar)
-        latbar = 0.5 * (Pold[0] + P[0])
-        rm, rn = radii(latbar)
-        P[1] = Pold[1] + 0.5 * (Vold[0] + V[0]) * T / ((rn + hbar) * math.cos(latbar))
+        # radii at the mean latitude of the step, from sin/cos(latm) rotated by the (tiny) difference
+        clb, slb = rot_small(clm, slm, 0.5 * (Pold[0] + P[0]) - latm)
+        rmb, rnb = radii_sc(slb)
+        P[1] = Pold[1] + 0.5 * (Vold[0] + V[0]) * T / ((rnb + hbar) * clb)
 
         k += step
         n_ep += 1

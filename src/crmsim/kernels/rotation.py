@@ -175,3 +175,17 @@ def wrap_pi(x):
     if y <= -math.pi:
         y += 2.0 * math.pi
     return y
+
+
+@njit(inline="always")
+def rot_small(c, s, x):
+    """(cos(a + x), sin(a + x)) from (cos a, sin a): series for small x, exact trig otherwise."""
+    if abs(x) < 0.05:
+        # truncation < x^10/10! < 3e-20: exact to rounding, no trig call
+        x2 = x * x
+        cx = 1.0 - 0.5 * x2 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)))
+        sx = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0))))
+    else:
+        cx = math.cos(x)
+        sx = math.sin(x)
+    return c * cx - s * sx, s * cx + c * sx

@@ -27,7 +27,7 @@ import numpy as np
 
 from .._jit import njit
 from .geo import EARTH_SIMPLIFIED, gravity, position_rates, radii, rates_tuple
-from .rotation import euler_to_dcm, mat_t_vec, platform_dcm
+from .rotation import rot_small as _rot_small
 
 KIND_SEGMENTS = 0
 KIND_BALLISTIC = 1
@@ -324,20 +324,6 @@ def _sensor_at(t, euler, erate, V, Vdot, lat, hh, model, omega_r1, omega_r2, alp
     fsy = sa * sb * fbx + cb * fby + ca * sb * fbz
     fsz = sa * cb * fbx - sb * fby + ca * cb * fbz
     return wsx, wsy, wsz, fsx, fsy, fsz
-
-
-@njit(inline="always")
-def _rot_small(c, s, x):
-    """(cos(a + x), sin(a + x)) from (cos a, sin a): series for small x, exact trig otherwise."""
-    if abs(x) < 0.05:
-        # truncation < x^10/10! < 3e-20: exact to rounding, no trig call
-        x2 = x * x
-        cx = 1.0 - 0.5 * x2 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)))
-        sx = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0))))
-    else:
-        cx = math.cos(x)
-        sx = math.sin(x)
-    return c * cx - s * sx, s * cx + c * sx
 
 
 @njit(inline="always")
