@@ -402,6 +402,10 @@ def test_accel_scale_factor_vertical_and_constants(K):
     # dP_U(T) = rate T^2/2 + B_U T (Eq. 40 lacks g and the 1/2)
     pred = theory.predict(w1, K, accel_scale_factor=dsa)
     assert pred.dp.secular(period)[2] == pytest.approx(q["dp"][0][2], rel=1e-7)
+    assert pred.dp.coefficient(2)[2] * period ** 2 == pytest.approx(rate_q[0][2] * period ** 2 / 2, rel=1e-7)
+    if K not in (0.0, 1.0, -1.0):  # Eq. 40 corrected: t^2 part of the increment is g (2dx+dy+dz) T^2/8
+        assert rate_q[0][2] * period ** 2 / 2 == pytest.approx(G * (2 * dsa[0] + dsa[1] + dsa[2]) * period ** 2 / 8,
+                                                               rel=1e-7)
     if K not in (0.0, 1.0, -1.0, 0.5, -0.5):
         mean_dv = q["dp"][-1][:2] / t[-1]  # horizontal means (no secular part there)
         assert close(theory.errata_accel_sf_velocity_constants(w1, K, dsa), mean_dv, 1e-7)
@@ -422,6 +426,12 @@ def test_gyro_skew_installation_is_bounded_for_every_k(K):
     assert close(theory.errata_installation_phi(w1, K, g_ang, t), q["phi"], 1e-8)
     assert close(theory.predict(w1, K, gyro_misalignment=n).phi.at(t), q["phi"], 1e-8)
     assert np.abs(theory.predict(w1, K, gyro_misalignment=n).phi_rate).max() < 1e-12
+    # mean offset (I - Cbar) G over whole periods (Eq. 30's installation row lacks the G_x term)
+    mean_q = q["phi_int"][-1] / t[-1]
+    gx, gy, gz = g_ang
+    expected = {1.0: [gx - gy / 2, gy, gz / 2], -1.0: [gx + gy / 2, gy, gz / 2], 0.0: [gx, 0.0, gz]}.get(K, g_ang)
+    assert close(mean_q, expected, 1e-8)
+    assert close(theory.predict(w1, K, gyro_misalignment=n).mean_phi_over(t[-1]), mean_q, 1e-8)
 
 
 def test_same_installation_on_both_triads_is_a_leveling_error():
@@ -719,9 +729,10 @@ def test_k_scan_normal_distribution_mean_norm_and_rms():
         assert np.all(mc[col] >= 0.6 * rms[col])
     # exact RMS vs Monte-Carlo second moment of the vertical (a linear Gaussian quantity)
     from crmsim.imu import draw_imu
-    draws = [theory.SensorErrors.from_draw(draw_imu(spec, 7, i)).only("bias") for i in range(600)]
-    model = theory.ResponseModel(W60, 2 * W60)
-    up = np.array([theory.predict_at_duration(model, d, 60.0)["dp"][2] for d in draws])
+    draws = [theory.SensorErrors.from_draw(draw_imu(spec, 7, i)) for i in range(600)]
+    tensors = theory.ResponseModel(W60, 2 * W60).linear_map("dp", 60.0, "exact")
+    up = np.array([tensors["gyro_bias"][2] @ d.gyro_bias + tensors["accel_bias"][2] @ d.accel_bias
+                   for d in draws])
     assert np.sqrt(np.mean(up ** 2)) == pytest.approx(rms.loc[0, "dP_U_m_bias"], rel=0.15)
 
 
