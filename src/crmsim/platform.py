@@ -95,44 +95,26 @@ def make_scheme(kind: str, omega_r1_dps=None, k=None, omega_r2_dps=None, spin_mo
     return Scheme("crm", units.dps(w1), units.dps(w2), spin_mode, a0, b0)
 
 
-#: Resonant ratios of the errata's section 10 table, with the terms they leave unmodulated.
-_RESONANCES = (
-    (0.0, ("gyro_bias (roll axis)", "accel_bias (roll axis)")),
-    (1.0, ("gyro_bias", "accel_bias", "accel_installation")),
-    (-1.0, ("gyro_bias", "accel_bias", "accel_installation")),
-    (0.5, ("gyro_scale_factor (East cross term)", "gyro_nonorthogonality", "accel_nonorthogonality")),
-    (-0.5, ("gyro_scale_factor (East cross term)", "gyro_nonorthogonality", "accel_nonorthogonality")),
-)
+#: The ratios the brief calls infeasible (errata section 10): K = 0 and +-1 leave the biases
+#: unmodulated, +-1/2 the gyro scale-factor cross term and the non-orthogonality terms.
+INFEASIBLE_K = (0.0, 1.0, -1.0, 0.5, -0.5)
 
 
-def unmodulated_terms(scheme: Scheme, tol: float = 1e-9) -> list[str]:
-    """Terms a scheme leaves unmodulated at its K (errata section 10), empty for generic K.
-
-    Uses crmsim.theory.feasibility when available (it also knows the accelerometer
-    non-orthogonality resonance at K = +-2 and the terms no K removes).
-    """
+def unmodulated_terms(scheme: Scheme) -> list[str]:
+    """Error terms the scheme leaves unmodulated (crmsim.theory.feasibility, errata section 10)."""
     if scheme.kind == "sins":
         return ["everything (no rotation)"]
-    try:
-        from . import theory  # noqa: WPS433 (optional, built in parallel)
+    from . import theory
 
-        fz = theory.feasibility(scheme.omega_r1, scheme.omega_r2)
-        return list(getattr(fz, "unmodulated", None) or fz["unmodulated"])
-    except (ImportError, AttributeError, KeyError, TypeError):
-        pass
-    K = scheme.K
-    for k0, terms in _RESONANCES:
-        if abs(K - k0) <= tol * max(1.0, abs(k0)):
-            return list(terms)
-    return []
+    return list(theory.feasibility(scheme.omega_r1, scheme.omega_r2).unmodulated)
 
 
-def warn_if_infeasible(scheme: Scheme) -> list[str]:
+def warn_if_infeasible(scheme: Scheme, tol: float = 1e-9) -> list[str]:
     """Warn (InfeasibleSchemeWarning) when K is 0, +-1 or +-1/2; return the unmodulated terms."""
     if scheme.kind == "sins":
         return []
     K = scheme.K
-    if not any(abs(K - k0) <= 1e-9 * max(1.0, abs(k0)) for k0, _ in _RESONANCES):
+    if not any(abs(K - k0) <= tol * max(1.0, abs(k0)) for k0 in INFEASIBLE_K):
         return []
     terms = unmodulated_terms(scheme)
     warnings.warn(

@@ -16,7 +16,63 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from . import __version__, units
+from . import __version__, metrics, units
+from .imu import AXES
+
+# ----------------------------------------------------------------------------- schema
+
+_DICT = pa.dictionary(pa.int32(), pa.string())
+
+#: IMU error columns of a draw (SI: rad/s, m/s^2, dimensionless), as ImuDraw.columns() names them.
+IMU_COLUMNS = (
+    [f"gyro_bias_{a}" for a in AXES] + [f"gyro_sf_{a}" for a in AXES]
+    + [f"accel_bias_{a}" for a in AXES] + [f"accel_sf_{a}" for a in AXES]
+    + [f"gyro_mis_{a}{b}" for a in AXES for b in AXES if a != b]
+    + [f"accel_mis_{a}{b}" for a in AXES for b in AXES if a != b]
+)
+
+PLAN_FIELDS = [
+    pa.field("study", _DICT), pa.field("trajectory", _DICT), pa.field("scheme", _DICT),
+    pa.field("K", pa.float64()), pa.field("omega_r1_dps", pa.float64()), pa.field("omega_r2_dps", pa.float64()),
+    pa.field("imu_model", _DICT), pa.field("draw", pa.int64()), pa.field("seed", pa.int64()),
+    pa.field("run_id", pa.string()), pa.field("earth", _DICT), pa.field("rate_hz", pa.float64()),
+    pa.field("duration_s", pa.float64()), pa.field("spin", _DICT), pa.field("timeseries", pa.bool_()),
+]
+PLAN_SCHEMA = pa.schema(PLAN_FIELDS + [pa.field("chunk", pa.int64())])
+
+#: The one schema of per-run results; every writer casts to it.
+RUNS_SCHEMA = pa.schema(
+    PLAN_FIELDS
+    + [pa.field(c, pa.float64()) for c in IMU_COLUMNS]
+    + [pa.field(c, pa.float64()) for c in metrics.stat_columns()]
+    + [pa.field("status", _DICT), pa.field("t_stop_s", pa.float64()), pa.field("samples", pa.int64()),
+       pa.field("config_digest", _DICT), pa.field("crmsim_version", _DICT)]
+)
+
+#: Decimated error time series of selected runs (float32 values).
+TIMESERIES_SCHEMA = pa.schema(
+    [pa.field("run_id", pa.string()), pa.field("t", pa.float32())]
+    + [pa.field(c, pa.float32()) for c in metrics.TIMESERIES_COLUMNS]
+)
+
+SORT_KEYS = ["study", "trajectory", "imu_model", "scheme", "omega_r1_dps", "K", "draw", "run_id"]
+
+
+def to_table(df: pd.DataFrame, schema: pa.Schema) -> pa.Table:
+    """Cast a DataFrame to a schema (missing or extra columns are an error, named)."""
+    missing = [f.name for f in schema if f.name not in df.columns]
+    if missing:
+        raise ValueError(f"results: missing columns {missing}")
+    cols = []
+    for f in schema:
+        col = df[f.name]
+        if pa.types.is_dictionary(f.type):
+            arr = pa.array(col.astype(str).to_numpy(), type=pa.string()).dictionary_encode()
+            arr = arr.cast(f.type)
+        else:
+            arr = pa.array(col.to_numpy(), type=f.type, from_pandas=True)
+        cols.append(arr)
+    return pa.Table.from_arrays(cols, schema=schema)
 
 
 def write_table_atomic(table: pa.Table, path, compression: str = "zstd", row_group_size: int | None = None):
@@ -113,3 +169,58 @@ def write_imu_file(truth, draw, path):
     meta = dict(table.schema.metadata or {})
     meta[b"crmsim.initial_state"] = json.dumps(init).encode()
     write_table_atomic(table.replace_schema_metadata(meta), path)
+
+
+# ----------------------------------------------------------------------------- chunks and consolidation
+
+def chunk_path(study_dir, chunk: int) -> Path:
+    """Per-job file: ``<study>/runs/chunk~NNNN.parquet`` (``key~value``, never ``key=value``)."""
+    return Path(study_dir) / "runs" / f"chunk~{int(chunk):04d}.parquet"
+
+
+def write_runs(df: pd.DataFrame, path):
+    table = to_table(df, RUNS_SCHEMA)
+    write_table_atomic(table, path)
+
+
+def write_timeseries_table(df: pd.DataFrame, path):
+    write_table_atomic(to_table(df, TIMESERIES_SCHEMA), path)
+
+
+def read_runs_table(path) -> pa.Table:
+    """A consolidated file or a folder of chunk files, cast to RUNS_SCHEMA.
+
+    Files whose names start with '.' or '_' (temporary files of an interrupted
+    write) are never read.
+    """
+    import pyarrow.dataset as ds
+
+    p = Path(path)
+    if p.is_dir():
+        files = sorted(str(f) for f in p.rglob("*.parquet") if not f.name.startswith((".", "_")))
+        if not files:
+            return RUNS_SCHEMA.empty_table()
+        dataset = ds.dataset(files, format="parquet", schema=RUNS_SCHEMA)
+        return dataset.to_table()
+    return pq.read_table(p, schema=RUNS_SCHEMA)
+
+
+def load(path) -> pd.DataFrame:
+    """One pandas DataFrame of per-run results from a consolidated file or a chunk folder."""
+    table = read_runs_table(path)
+    df = table.to_pandas()
+    if len(df):
+        df.attrs["config_digest"] = sorted(set(df["config_digest"].astype(str)))
+        df.attrs["crmsim_version"] = sorted(set(df["crmsim_version"].astype(str)))
+    return df
+
+
+def consolidate(study_dir, out=None, row_group_size: int = 65536) -> Path:
+    """Merge ``<study>/runs/`` into the sorted ``<study>/runs.parquet`` (the users' entry point)."""
+    study_dir = Path(study_dir)
+    table = read_runs_table(study_dir / "runs")
+    df = table.to_pandas()
+    df = df.sort_values(SORT_KEYS, kind="mergesort").reset_index(drop=True)
+    out = Path(out) if out is not None else study_dir / "runs.parquet"
+    write_table_atomic(to_table(df, RUNS_SCHEMA), out, row_group_size=row_group_size)
+    return out

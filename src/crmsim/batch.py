@@ -1,0 +1,185 @@
+"""Run table -> per-run statistics, at batch speed.
+
+Structure: the truth (true motion and exact IMU increments) is built once per
+setting (trajectory, scheme, rates, options) and shared by every draw of that
+setting; the draws are navigated in parallel (numba prange over draws), each
+with its own noise stream keyed by (study seed, draw id).  Every draw runs the
+same kernel as the single-run path, so results are bit-identical to
+``crmsim.run.simulate`` whatever the thread count or chunking.
+
+Errors are accumulated on the fly (no full-rate error arrays are kept); a run
+whose errors go non-finite or beyond ``divergence_bound_m`` is stopped and
+kept with status "diverged" and the time it happened, and the batch goes on.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from . import __version__, earth, metrics
+from .imu import draw_imu, load_imu_spec
+from .kernels import ins as kins
+from .kernels.batch import navigate_many
+from .platform import make_scheme
+from .plan import SETTING_COLUMNS, sort_plan
+from .run import DEFAULT_DIVERGENCE_M, DEFAULT_ERROR_RATE_HZ, STATUS_NAMES, build_truth, error_every, error_params
+from .trajectory import load_trajectory
+
+DEFAULT_TIMESERIES_RATE_HZ = 10.0
+
+
+@dataclass
+class BatchOptions:
+    imu_models: dict                      # name -> {spec, distribution}
+    divergence_bound_m: float = DEFAULT_DIVERGENCE_M
+    error_rate_hz: float = DEFAULT_ERROR_RATE_HZ
+    timeseries_rate_hz: float = DEFAULT_TIMESERIES_RATE_HZ
+    threads: int | None = None
+    config_digest: str = ""
+
+
+def _spec_for(models: dict, name: str):
+    m = models[name]
+    spec = load_imu_spec(m["spec"])
+    if "distribution" in m and m["distribution"] != spec.distribution:
+        from dataclasses import replace
+        spec = replace(spec, distribution=m["distribution"])
+    return spec
+
+
+def _setting_truth(row):
+    sch = make_scheme(row.scheme, None if row.scheme == "sins" else row.omega_r1_dps,
+                      omega_r2_dps=row.omega_r2_dps if row.scheme == "crm" else None, spin_mode=row.spin)
+    dur = None if math.isnan(row.duration_s) else row.duration_s
+    return build_truth(load_trajectory(row.trajectory), sch, row.rate_hz, dur, row.earth)
+
+
+def run(table: pd.DataFrame, options: BatchOptions, progress=None):
+    """Simulate every run of ``table`` (plan rows); return (results DataFrame, time-series DataFrame).
+
+    The results have the plan columns, the drawn IMU error values, the
+    statistics columns, status, t_stop_s, samples and provenance; rows come
+    back in the table's canonical order.  ``progress(n_done)`` is called after
+    each setting.
+    """
+    import numba
+
+    if options.threads:
+        numba.set_num_threads(int(options.threads))
+    table = sort_plan(table.drop(columns=[c for c in ("chunk",) if c in table.columns]))
+    specs = {m: _spec_for(options.imu_models, m) for m in table.imu_model.unique()}
+    out_frames = []
+    ts_frames = []
+    key = table[SETTING_COLUMNS].astype(str).agg("|".join, axis=1)
+    for _, idx in table.groupby(key, sort=False).indices.items():
+        rows = table.iloc[np.sort(idx)]
+        first = rows.iloc[0]
+        truth = _setting_truth(first)
+        D = len(rows)
+        draws = [draw_imu(specs[m], int(s), int(d)) for m, s, d in zip(rows.imu_model, rows.seed, rows.draw)]
+        Mg = np.stack([d.gyro_matrix() for d in draws])
+        Ma = np.stack([d.accel_matrix() for d in draws])
+        bg = np.stack([d.gyro_bias for d in draws])
+        ba = np.stack([d.accel_bias for d in draws])
+        ep = np.stack([error_params(d, truth.h) for d in draws])
+        rng = np.stack([d.noise_seed.copy() for d in draws])
+        ts_mask = rows.timeseries.to_numpy(bool)
+        ts_slot = np.full(D, -1, dtype=np.int64)
+        ts_slot[ts_mask] = np.arange(int(ts_mask.sum()))
+        n_slots = max(1, int(ts_mask.sum()))
+        ts_rate = min(options.timeseries_rate_hz, truth.rate_hz / 2)
+        ts_every = max(1, int(round(truth.rate_hz / 2 / ts_rate)))
+        n_ts_max = truth.n // (2 * ts_every) + 3
+        ts_t = np.zeros((n_slots, n_ts_max))
+        ts_e = np.zeros((n_slots, n_ts_max, kins.NQ))
+        stats = np.zeros((D, kins.NQ, 3))
+        status = np.zeros(D, dtype=np.int64)
+        t_stop = np.zeros(D)
+        n_ts = np.zeros(D, dtype=np.int64)
+        navigate_many(truth.dth, truth.dv, truth.att, truth.vel, truth.pos, truth.enc, truth.enc, truth.h,
+                      earth.model_flag(truth.earth), Mg, bg, Ma, ba, ep, rng, float(options.divergence_bound_m),
+                      error_every(truth.rate_hz, options.error_rate_hz), ts_every, ts_slot, ts_t, ts_e, stats,
+                      status, t_stop, n_ts)
+        res = rows.copy()
+        imu_cols = pd.DataFrame([d.columns() for d in draws], index=rows.index)
+        stat_cols = pd.DataFrame([metrics.stats_to_dict(s) for s in stats], index=rows.index)
+        res = pd.concat([res, imu_cols, stat_cols], axis=1)
+        res["status"] = [STATUS_NAMES[int(s)] for s in status]
+        res["t_stop_s"] = t_stop
+        res["samples"] = truth.n
+        res["config_digest"] = options.config_digest
+        res["crmsim_version"] = __version__
+        out_frames.append(res)
+        scale = metrics.timeseries_scale()
+        for d in np.flatnonzero(ts_mask):
+            slot = ts_slot[d]
+            m = int(n_ts[d])
+            tsd = pd.DataFrame((ts_e[slot, :m] * scale).astype(np.float32), columns=list(metrics.TIMESERIES_COLUMNS))
+            tsd.insert(0, "t", ts_t[slot, :m].astype(np.float32))
+            tsd.insert(0, "run_id", rows.run_id.iat[d])
+            ts_frames.append(tsd)
+        if progress is not None:
+            progress(D)
+    results = pd.concat(out_frames, ignore_index=True) if out_frames else pd.DataFrame()
+    results = sort_plan(results) if len(results) else results
+    tseries = pd.concat(ts_frames, ignore_index=True) if ts_frames else pd.DataFrame(
+        columns=["run_id", "t", *metrics.TIMESERIES_COLUMNS])
+    return results, tseries
+
+
+def default_run_samples_per_chunk(cfg: dict) -> float:
+    """Run-sample budget per chunk from the config (``chunk.run_samples``; default 2e8 ~ 40 s at 200 ns)."""
+    return float((cfg.get("chunk") or {}).get("run_samples", 2.0e8))
+
+
+def options_from_config(cfg: dict, threads=None) -> BatchOptions:
+    from .config import config_digest
+
+    return BatchOptions(imu_models=cfg["imu_models"], divergence_bound_m=float(cfg["divergence_bound_m"]),
+                        error_rate_hz=float(cfg["error_rate_hz"]), threads=threads,
+                        timeseries_rate_hz=float(cfg.get("timeseries_rate_hz", DEFAULT_TIMESERIES_RATE_HZ)),
+                        config_digest=config_digest(cfg))
+
+
+def write_plan(plan_df: pd.DataFrame, path):
+    from .results import PLAN_SCHEMA, to_table, write_table_atomic
+
+    write_table_atomic(to_table(plan_df, PLAN_SCHEMA), path)
+
+
+def read_plan(path) -> pd.DataFrame:
+    import pyarrow.parquet as pq
+
+    from .results import PLAN_SCHEMA
+
+    df = pq.read_table(path, schema=PLAN_SCHEMA).to_pandas()
+    for c in ("study", "trajectory", "scheme", "imu_model", "earth", "spin"):
+        df[c] = df[c].astype(str)
+    return df
+
+
+def run_chunk_to_files(plan_df: pd.DataFrame, chunk: int, options: BatchOptions, study_dir, progress=None):
+    """Simulate one chunk of a study's plan and write its runs and time-series files atomically.
+
+    Returns (runs path, time-series path).  Either both files exist afterwards or
+    neither does from this call (the time series is written first, the runs file
+    last, each by rename).
+    """
+    from pathlib import Path
+
+    from .results import chunk_path, write_runs, write_timeseries_table
+
+    rows = plan_df[plan_df.chunk == chunk]
+    if rows.empty:
+        from .errors import ConfigError
+        raise ConfigError("chunk", chunk, f"0..{int(plan_df.chunk.max())}")
+    res, ts = run(rows, options, progress=progress)
+    study_dir = Path(study_dir)
+    ts_path = study_dir / "timeseries" / f"chunk~{int(chunk):04d}.parquet"
+    runs_path = chunk_path(study_dir, chunk)
+    write_timeseries_table(ts, ts_path)
+    write_runs(res, runs_path)
+    return runs_path, ts_path

@@ -1,0 +1,77 @@
+"""``crmsim batch CONFIG.yaml --out results/``: run studies without Snakemake.
+
+Writes, per study, ``<out>/<study>/plan.parquet``, one ``runs/chunk~NNNN.parquet``
+and ``timeseries/chunk~NNNN.parquet`` per chunk, and the consolidated
+``<out>/<study>/runs.parquet`` once every chunk of the study is present.
+Chunks whose file already exists are skipped (an interrupted batch resumes).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import ConfigError
+
+
+def _chunk_spec(s):
+    try:
+        i, n = s.split("/")
+        i, n = int(i), int(n)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"chunk: got {s!r}; allowed: I/N with 1 <= I <= N") from None
+    if not 1 <= i <= n:
+        raise argparse.ArgumentTypeError(f"chunk: got {s!r}; allowed: I/N with 1 <= I <= N")
+    return i, n
+
+
+def add_parser(sub):
+    p = sub.add_parser("batch", help="run the studies of a config file (no Snakemake needed)",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("config", help="study config YAML (see config/config.yaml)")
+    p.add_argument("--out", default="results", help="output folder")
+    p.add_argument("--threads", type=int, default=None, help="numba threads (default: all cores)")
+    p.add_argument("--chunk", type=_chunk_spec, default=None,
+                   help="I/N: run only every N-th chunk starting at the I-th (split a study across machines)")
+    p.add_argument("--study", action="append", default=None, help="only this study (repeatable)")
+    p.add_argument("--force", action="store_true", help="recompute chunks whose files exist")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    from tqdm import tqdm
+
+    from . import batch, config, plan
+    from .results import chunk_path, consolidate
+
+    if args.threads is not None and args.threads < 1:
+        raise ConfigError("threads", args.threads, "an integer >= 1")
+    cfg = config.load_config(args.config)
+    opts = batch.options_from_config(cfg, threads=args.threads)
+    full = plan.expand_config(cfg, args.study)
+    budget = batch.default_run_samples_per_chunk(cfg)
+    out = Path(args.out)
+    jobs = []
+    plans = {}
+    for study in dict.fromkeys(full.study):
+        p = plan.assign_chunks(full[full.study == study], budget)
+        plans[study] = p
+        batch.write_plan(p, out / study / "plan.parquet")
+        for c in sorted(p.chunk.unique()):
+            jobs.append((study, int(c)))
+    if args.chunk is not None:
+        i, n = args.chunk
+        jobs = [j for k, j in enumerate(jobs) if k % n == i - 1]
+    todo = [(s, c) for s, c in jobs if args.force or not chunk_path(out / s, c).exists()]
+    total = int(sum((plans[s].chunk == c).sum() for s, c in todo))
+    print(f"crmsim batch: {len(full)} runs in {len(jobs)} chunks; {len(todo)} chunks ({total} runs) to compute",
+          file=sys.stderr)
+    with tqdm(total=total, unit="run", desc="runs", file=sys.stderr, disable=total == 0) as bar:
+        for study, c in todo:
+            batch.run_chunk_to_files(plans[study], c, opts, out / study, progress=bar.update)
+    for study, p in plans.items():
+        if all(chunk_path(out / study, c).exists() for c in p.chunk.unique()):
+            path = consolidate(out / study)
+            print(f"{study}: {len(p)} runs -> {path}", file=sys.stderr)
+    return 0

@@ -1,0 +1,177 @@
+"""Study -> run table (DESIGN section 5) and its split into chunks.
+
+One row per run: study, trajectory, scheme, K, omega_r1_dps, omega_r2_dps,
+imu_model, draw, seed, run_id, plus the fixed options (earth, rate_hz,
+duration_s, spin) and whether the run's error time series is kept.
+
+``run_id`` is a hash of everything that determines the run's result (not its
+row number), including a digest of the IMU model's content, so a changed spec
+never hides behind an old id.  Chunks group runs of the same setting
+(trajectory, scheme, rates, options) so that a chunk computes each truth once.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from functools import lru_cache
+
+import numpy as np
+import pandas as pd
+
+from .config import _as_list, parse_k
+from .errors import ConfigError
+from .imu import load_imu_spec
+
+PLAN_COLUMNS = ["study", "trajectory", "scheme", "K", "omega_r1_dps", "omega_r2_dps", "imu_model", "draw",
+                "seed", "run_id", "earth", "rate_hz", "duration_s", "spin", "timeseries"]
+SETTING_COLUMNS = ["trajectory", "scheme", "omega_r1_dps", "omega_r2_dps", "earth", "rate_hz", "duration_s", "spin"]
+
+
+def imu_model_digest(model: dict) -> str:
+    """Digest of an IMU model's content (the spec's SI values and the distribution)."""
+    spec = load_imu_spec(model["spec"])
+    dist = model.get("distribution", spec.distribution)
+    parts = [dist]
+    for t in (spec.gyro, spec.accel):
+        parts += [list(map(float, t.bias)), list(map(float, t.scale_factor)), list(map(float, t.installation)),
+                  None if t.nonorthogonality is None else np.asarray(t.nonorthogonality).tolist(),
+                  t.white, t.bias_instability, t.bias_corr_time]
+    return hashlib.blake2b(json.dumps(parts).encode(), digest_size=6).hexdigest()
+
+
+def run_id(row: dict, model_digest: str) -> str:
+    key = {k: row[k] for k in ("trajectory", "scheme", "omega_r1_dps", "omega_r2_dps", "draw", "seed", "earth",
+                               "rate_hz", "spin")}
+    key["duration_s"] = None if (row["duration_s"] is None or math.isnan(row["duration_s"])) else row["duration_s"]
+    key["imu"] = model_digest
+    return hashlib.blake2b(json.dumps(key, sort_keys=True).encode(), digest_size=8).hexdigest()
+
+
+def _scheme_settings(entry: dict, where: str):
+    """Expand one scheme entry into (scheme, omega_r1_dps, omega_r2_dps, K) tuples."""
+    kind = entry["scheme"]
+    if kind == "sins":
+        return [("sins", 0.0, 0.0, float("nan"))]
+    if "pairs_dps" in entry:
+        out = []
+        for p in _as_list(f"{where}.pairs_dps", entry["pairs_dps"]):
+            if not isinstance(p, (list, tuple)) or len(p) != 2:
+                raise ConfigError(f"{where}.pairs_dps", p, "pairs [omega_r1_dps, omega_r2_dps]")
+            w1, w2 = float(p[0]), float(p[1])
+            if w1 == 0:
+                raise ConfigError(f"{where}.pairs_dps", p, "omega_r1 != 0")
+            out.append(("srm" if w2 == 0 else kind, w1, w2, w2 / w1))
+        return out
+    w1s = [float(w) for w in _as_list(f"{where}.omega_r1_dps", entry.get("omega_r1_dps"))]
+    for w in w1s:
+        if w == 0 or not math.isfinite(w) or abs(w) > 3600:
+            raise ConfigError(f"{where}.omega_r1_dps", w, "non-zero, in [-3600, 3600] deg/s")
+    if kind == "srm":
+        return [("srm", w1, 0.0, 0.0) for w1 in w1s]
+    out = []
+    if "omega_r2_dps" in entry:
+        for w1 in w1s:
+            for w2 in _as_list(f"{where}.omega_r2_dps", entry["omega_r2_dps"]):
+                w2 = float(w2)
+                out.append(("srm" if w2 == 0 else "crm", w1, w2, w2 / w1))
+    for k in _as_list(f"{where}.k", entry.get("k", [])) if "k" in entry else []:
+        K = parse_k(k, f"{where}.k")
+        for w1 in w1s:
+            out.append(("srm" if K == 0 else "crm", w1, K * w1, K))
+    return out
+
+
+def expand_study(cfg: dict, study: str) -> pd.DataFrame:
+    """The run table of one study of a validated config."""
+    st = cfg["studies"][study]
+    models = cfg["imu_models"]
+    model_names = _as_list(f"studies.{study}.imu_models", st.get("imu_models", list(models)[:1]))
+    digests = {m: imu_model_digest(models[m]) for m in model_names}
+    durations = st.get("duration_s", {}) or {}
+    draws = int(st.get("draws", 1))
+    ts = st.get("timeseries") or {}
+    ts_draws = int(ts.get("draws", 0))
+    ts_traj = set(ts.get("trajectories", _as_list("trajectories", st["trajectories"])))
+    seed = int(cfg["seed"])
+    rows = []
+    for traj in _as_list(f"studies.{study}.trajectories", st["trajectories"]):
+        dur = durations.get(traj, float("nan")) if isinstance(durations, dict) else float(durations)
+        for i, entry in enumerate(_as_list(f"studies.{study}.schemes", st["schemes"])):
+            for kind, w1, w2, K in _scheme_settings(entry, f"studies.{study}.schemes[{i}]"):
+                for m in model_names:
+                    for d in range(draws):
+                        row = dict(study=study, trajectory=traj, scheme=kind, K=K, omega_r1_dps=w1, omega_r2_dps=w2,
+                                   imu_model=m, draw=d, seed=seed, earth=st.get("earth", cfg["earth"]),
+                                   rate_hz=float(st.get("rate_hz", cfg["rate_hz"])), duration_s=float(dur),
+                                   spin=st.get("spin", cfg["spin"]), timeseries=bool(d < ts_draws and traj in ts_traj))
+                        row["run_id"] = run_id(row, digests[m])
+                        rows.append(row)
+    df = pd.DataFrame(rows, columns=PLAN_COLUMNS)
+    df = df.drop_duplicates("run_id").reset_index(drop=True)
+    return df
+
+
+def expand_config(cfg: dict, studies=None) -> pd.DataFrame:
+    names = list(cfg["studies"]) if studies is None else list(studies)
+    for s in names:
+        if s not in cfg["studies"]:
+            raise ConfigError("study", s, "one of " + ", ".join(cfg["studies"]))
+    return pd.concat([expand_study(cfg, s) for s in names], ignore_index=True)
+
+
+@lru_cache(maxsize=64)
+def _ballistic_flight_time(traj: str, earth: str) -> float:
+    from .platform import make_scheme
+    from .run import build_truth
+    from .trajectory import load_trajectory
+
+    return build_truth(load_trajectory(traj), make_scheme("sins"), 100.0, None, earth).duration
+
+
+def estimated_samples(plan: pd.DataFrame) -> np.ndarray:
+    """IMU samples per run (ballistic flights from a cheap 100 Hz truth)."""
+    from .trajectory import load_trajectory
+
+    out = np.zeros(len(plan))
+    for i, (traj, dur, rate, earth) in enumerate(zip(plan.trajectory, plan.duration_s, plan.rate_hz, plan.earth)):
+        if not math.isnan(dur):
+            out[i] = dur * rate
+            continue
+        tr = load_trajectory(traj)
+        d = tr.nominal_duration if tr.kind == "segments" else _ballistic_flight_time(traj, earth)
+        out[i] = d * rate
+    return out
+
+
+def sort_plan(plan: pd.DataFrame) -> pd.DataFrame:
+    """Canonical order: by setting, then IMU model and draw (chunks then share truths)."""
+    key = plan.assign(_dur=plan.duration_s.fillna(-1.0))
+    order = key.sort_values(["study", "trajectory", "scheme", "omega_r1_dps", "omega_r2_dps", "earth", "rate_hz",
+                             "_dur", "spin", "imu_model", "draw", "run_id"], kind="mergesort").index
+    return plan.loc[order].reset_index(drop=True)
+
+
+def assign_chunks(plan: pd.DataFrame, run_samples_per_chunk: float) -> pd.DataFrame:
+    """Add a ``chunk`` column: consecutive runs (canonical order) up to a run-sample budget each.
+
+    Depends only on the plan and the budget, never on the machine, so chunk
+    files are reproducible.
+    """
+    if not run_samples_per_chunk > 0:
+        raise ConfigError("chunk.run_samples", run_samples_per_chunk, "> 0")
+    plan = sort_plan(plan)
+    chunks = np.zeros(len(plan), dtype=np.int64)
+    acc = 0.0
+    c = 0
+    for i, (study, n) in enumerate(zip(plan.study, estimated_samples(plan))):
+        if i > 0:
+            if plan.study.iat[i - 1] != study:      # chunk numbers restart in every study folder
+                c, acc = 0, 0.0
+            elif acc + n > run_samples_per_chunk:
+                c, acc = c + 1, 0.0
+        chunks[i] = c
+        acc += n
+    plan = plan.copy()
+    plan["chunk"] = chunks
+    return plan
