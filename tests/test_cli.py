@@ -122,3 +122,29 @@ def test_infeasible_k_runs_with_a_warning(capsys, k):
                         f"--k={k}", "--duration", "1", "--json")
     assert rc == 0 and json.loads(out)["status"] == "ok"
     assert "warning" in err and "unmodulated" in err
+
+
+def test_batch_cli_runs_resumes_and_splits(capsys, tmp_path):
+    import yaml
+    cfgf = tmp_path / "c.yaml"
+    cfgf.write_text(yaml.safe_dump({
+        "seed": 2, "chunk": {"run_samples": 4000},
+        "imu_models": {"t1": {"spec": "paper_table1", "distribution": "normal"}},
+        "studies": {"s": {"trajectories": ["stationary"], "duration_s": {"stationary": 2}, "imu_models": ["t1"],
+                          "draws": 2, "schemes": [{"scheme": "crm", "omega_r1_dps": [60], "k": [2, 3]}]}}}))
+    out = tmp_path / "out"
+    assert cli.main(["batch", str(cfgf), "--out", str(out), "--chunk", "1/2", "--threads", "1"]) == 0
+    err = capsys.readouterr().err
+    assert "4 runs in 4 chunks; 2 chunks" in err
+    assert not (out / "s" / "runs.parquet").exists()          # half the chunks: not consolidated yet
+    assert cli.main(["batch", str(cfgf), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "2 chunks (2 runs) to compute" in err and "runs.parquet" in err
+    df = pd.read_parquet(out / "s" / "runs.parquet")
+    assert len(df) == 4 and set(df.K) == {2.0, 3.0}
+    assert cli.main(["batch", str(cfgf), "--out", str(out)]) == 0
+    assert "0 chunks (0 runs) to compute" in capsys.readouterr().err
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("studies: {s: {trajectories: [stationary], schemes: [{scheme: crm}], draws: 0}}\n")
+    assert cli.main(["batch", str(bad)]) == 2
+    assert "studies.s.draws" in capsys.readouterr().err

@@ -125,8 +125,11 @@ def run(table: pd.DataFrame, options: BatchOptions, progress=None):
             progress(D)
     results = pd.concat(out_frames, ignore_index=True) if out_frames else pd.DataFrame()
     results = sort_plan(results) if len(results) else results
-    tseries = pd.concat(ts_frames, ignore_index=True) if ts_frames else pd.DataFrame(
-        columns=["run_id", "t", *metrics.TIMESERIES_COLUMNS])
+    if ts_frames:
+        tseries = pd.concat(ts_frames, ignore_index=True)
+    else:
+        from .results import TIMESERIES_SCHEMA
+        tseries = TIMESERIES_SCHEMA.empty_table().to_pandas()
     return results, tseries
 
 

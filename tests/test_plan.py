@@ -1,0 +1,75 @@
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from crmsim import config, plan
+from crmsim.errors import ConfigError
+
+BASE = {
+    "seed": 3,
+    "imu_models": {"a": {"spec": "bias_only", "distribution": "normal"}, "b": {"spec": "paper_table1"}},
+    "studies": {"s": {"trajectories": ["stationary", "ballistic"], "duration_s": {"stationary": 10},
+                      "imu_models": ["a", "b"], "draws": 3,
+                      "schemes": [{"scheme": "sins"}, {"scheme": "srm", "omega_r1_dps": [60]},
+                                  {"scheme": "crm", "omega_r1_dps": [30, 60], "k": [0, "1/2", 2, -3]},
+                                  {"scheme": "crm", "pairs_dps": [[60, 120], [45, 180]]}]}},
+}
+
+
+def test_expand_counts_and_dedup():
+    cfg = config.validate_config(BASE)
+    p = plan.expand_config(cfg)
+    # settings per trajectory: sins, srm60, crm: {30,60}x{0,1/2,2,-3} (K=0 at 60 is the same srm60), pairs 2
+    per_traj = 1 + 1 + (2 * 4 - 1) + 1      # (60,120) duplicates K=2 at 60
+    assert len(p) == 2 * per_traj * 2 * 3
+    assert p.run_id.is_unique
+    assert set(p.scheme) == {"sins", "srm", "crm"}
+    assert p.loc[p.scheme == "srm", "K"].eq(0).all() and p.loc[p.scheme == "sins", "K"].isna().all()
+    crm = p[p.scheme == "crm"]
+    np.testing.assert_allclose(crm.omega_r2_dps, crm.K * crm.omega_r1_dps)
+
+
+def test_run_id_is_deterministic_and_content_addressed():
+    cfg = config.validate_config(BASE)
+    a = plan.expand_config(cfg)
+    b = plan.expand_config(cfg).sample(frac=1, random_state=1)
+    assert set(a.run_id) == set(b.run_id)
+    changed = dict(BASE, imu_models={"a": {"spec": "bias_only", "distribution": "fixed"}, "b": {"spec": "paper_table1"}})
+    c = plan.expand_config(config.validate_config(changed))
+    ids_a = set(a[a.imu_model == "a"].run_id)
+    ids_c = set(c[c.imu_model == "a"].run_id)
+    assert not ids_a & ids_c                                    # the model's content changed
+    assert set(a[a.imu_model == "b"].run_id) == set(c[c.imu_model == "b"].run_id)
+
+
+def test_chunks_respect_budget_and_are_reproducible():
+    cfg = config.validate_config(BASE)
+    p = plan.expand_config(cfg)
+    c1 = plan.assign_chunks(p, 5e5)
+    c2 = plan.assign_chunks(p.sample(frac=1, random_state=5), 5e5)
+    pd.testing.assert_frame_equal(c1, c2)
+    n = plan.estimated_samples(c1)
+    for _, g in c1.assign(n=n).groupby("chunk"):
+        assert g.n.sum() <= 5e5 or len(g) == 1
+    assert (np.diff(c1.chunk) >= 0).all()
+
+
+@pytest.mark.parametrize("mutate,field", [
+    (lambda c: c["studies"]["s"].update(draws=-1), "studies.s.draws"),
+    (lambda c: c["studies"]["s"].update(trajectories=[]), "studies.s.trajectories"),
+    (lambda c: c["studies"]["s"].update(drawz=3), "studies.s.drawz"),
+    (lambda c: c["studies"]["s"]["schemes"].append({"scheme": "crm", "omega_r1_dps": [60], "k": []}), "k"),
+    (lambda c: c["studies"]["s"]["schemes"].append({"scheme": "crm", "omega_r1_dps": [60], "k": ["x/y"]}), "k"),
+    (lambda c: c.update(earth="flat"), "earth"),
+    (lambda c: c["studies"]["s"].update(imu_models=["zzz"]), "studies.s.imu_models"),
+])
+def test_bad_config_names_the_key(mutate, field):
+    import copy
+    cfg = copy.deepcopy(BASE)
+    mutate(cfg)
+    with pytest.raises(ConfigError) as ei:
+        config.validate_config(cfg)
+        plan.expand_config(cfg)
+    assert field in ei.value.field

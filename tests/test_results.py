@@ -1,0 +1,91 @@
+"""Parquet contract: one schema, atomic writes, pandas and DuckDB read the same typed columns."""
+import copy
+import os
+
+import duckdb
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from crmsim import batch, config, plan, results
+
+CFG = {
+    "seed": 1,
+    "imu_models": {"t1": {"spec": "paper_table1", "distribution": "normal"}},
+    "studies": {"st": {"trajectories": ["stationary"], "duration_s": {"stationary": 2}, "imu_models": ["t1"],
+                       "draws": 3, "schemes": [{"scheme": "sins"}, {"scheme": "crm", "omega_r1_dps": [60], "k": [2, 3]}]}},
+}
+
+
+@pytest.fixture(scope="module")
+def study_dir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("res") / "st"
+    cfg = config.validate_config(copy.deepcopy(CFG))
+    p = plan.assign_chunks(plan.expand_config(cfg), 2 * 2000)
+    opts = batch.options_from_config(cfg, threads=1)
+    for c in sorted(p.chunk.unique()):
+        batch.run_chunk_to_files(p, c, opts, d)
+    results.consolidate(d)
+    return d
+
+
+def test_every_reader_sees_the_same_typed_columns(study_dir):
+    f = study_dir / "runs.parquet"
+    folder = study_dir / "runs"
+    a = pd.read_parquet(f)
+    b = pd.read_parquet(folder)
+    c = results.load(f)
+    d = results.load(folder)
+    assert len(a) == 9 and len(list(folder.glob("*.parquet"))) > 1
+    for other in (b, c, d):
+        assert list(other.columns) == list(a.columns)
+        assert (other.dtypes.astype(str).to_numpy() == a.dtypes.astype(str).to_numpy()).all()
+    key = ["run_id"]
+    pd.testing.assert_frame_equal(a.sort_values(key).reset_index(drop=True), b.sort_values(key).reset_index(drop=True),
+                                  check_categorical=False)
+    assert str(a.dtypes["trajectory"]) == "category" and a.dtypes["draw"] == np.int64
+    assert a.dtypes["ph_final_m"] == np.float64 and c.attrs["config_digest"]
+    con = duckdb.connect()
+    x = con.execute(f"SELECT * FROM read_parquet('{f}') ORDER BY run_id").df()
+    y = con.execute(f"SELECT * FROM read_parquet('{folder}/*.parquet') ORDER BY run_id").df()
+    assert list(x.columns) == list(a.columns) == list(y.columns)
+    assert (x.dtypes.astype(str).to_numpy() == y.dtypes.astype(str).to_numpy()).all()
+    np.testing.assert_array_equal(x.ph_final_m.to_numpy(), a.sort_values("run_id").ph_final_m.to_numpy())
+    assert x.draw.dtype == np.int64 and x.K.dtype == np.float64
+
+
+def test_consolidated_file_is_sorted_and_has_provenance(study_dir):
+    df = pd.read_parquet(study_dir / "runs.parquet")
+    keys = df[results.SORT_KEYS].astype({c: str for c in ("study", "trajectory", "imu_model", "scheme")})
+    assert keys.equals(keys.sort_values(results.SORT_KEYS, kind="mergesort"))
+    assert df.crmsim_version.nunique() == 1 and df.config_digest.nunique() == 1
+    schema = pq.read_schema(study_dir / "runs.parquet")
+    assert schema.remove_metadata().equals(results.RUNS_SCHEMA)
+
+
+def test_interrupted_write_leaves_nothing_readable(study_dir, monkeypatch, tmp_path):
+    target = tmp_path / "runs" / "chunk~0009.parquet"
+    table = pq.read_table(study_dir / "runs.parquet")
+
+    def dying_write(tbl, where, **kw):
+        with open(where, "wb") as fh:        # half a file, then the process "dies"
+            fh.write(b"PAR1" + b"\0" * 100)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pq, "write_table", dying_write)
+    with pytest.raises(KeyboardInterrupt):
+        results.write_table_atomic(table, target)
+    monkeypatch.undo()
+    assert not target.exists()
+    assert not list((tmp_path / "runs").iterdir())        # the temporary file was removed
+    # a stray temporary file (e.g. after SIGKILL) is never read
+    (tmp_path / "runs" / ".chunk~0003.parquet.abc.tmp").write_bytes(b"PAR1garbage")
+    results.write_table_atomic(table, tmp_path / "runs" / "chunk~0000.parquet")
+    assert len(results.load(tmp_path / "runs")) == len(table)
+
+
+def test_schema_cast_rejects_missing_columns():
+    with pytest.raises(ValueError, match="missing columns"):
+        results.to_table(pd.DataFrame({"study": ["x"]}), results.RUNS_SCHEMA)
