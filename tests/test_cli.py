@@ -135,11 +135,11 @@ def test_batch_cli_runs_resumes_and_splits(capsys, tmp_path):
     out = tmp_path / "out"
     assert cli.main(["batch", str(cfgf), "--out", str(out), "--chunk", "1/2", "--threads", "1"]) == 0
     err = capsys.readouterr().err
-    assert "4 runs in 4 chunks; 2 chunks" in err
+    assert "4 runs in 2 chunks; 1 chunks (2 runs) to compute" in err
     assert not (out / "s" / "runs.parquet").exists()          # half the chunks: not consolidated yet
     assert cli.main(["batch", str(cfgf), "--out", str(out)]) == 0
     err = capsys.readouterr().err
-    assert "2 chunks (2 runs) to compute" in err and "runs.parquet" in err
+    assert "1 chunks (2 runs) to compute" in err and "runs.parquet" in err
     df = pd.read_parquet(out / "s" / "runs.parquet")
     assert len(df) == 4 and set(df.K) == {2.0, 3.0}
     assert cli.main(["batch", str(cfgf), "--out", str(out)]) == 0

@@ -60,12 +60,13 @@ def run(args) -> int:
         batch.write_plan(p, out / study / "plan.parquet")
         for c in sorted(p.chunk.unique()):
             jobs.append((study, int(c)))
+    n_chunks = len(jobs)
     if args.chunk is not None:
         i, n = args.chunk
         jobs = [j for k, j in enumerate(jobs) if k % n == i - 1]
     todo = [(s, c) for s, c in jobs if args.force or not chunk_path(out / s, c).exists()]
     total = int(sum((plans[s].chunk == c).sum() for s, c in todo))
-    print(f"crmsim batch: {len(full)} runs in {len(jobs)} chunks; {len(todo)} chunks ({total} runs) to compute",
+    print(f"crmsim batch: {len(full)} runs in {n_chunks} chunks; {len(todo)} chunks ({total} runs) to compute",
           file=sys.stderr)
     with tqdm(total=total, unit="run", desc="runs", file=sys.stderr, disable=total == 0) as bar:
         for study, c in todo:
