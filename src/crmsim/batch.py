@@ -73,8 +73,7 @@ def run(table: pd.DataFrame, options: BatchOptions, progress=None):
     specs = {m: _spec_for(options.imu_models, m) for m in table.imu_model.unique()}
     out_frames = []
     ts_frames = []
-    key = table[SETTING_COLUMNS].astype(str).agg("|".join, axis=1)
-    for _, idx in table.groupby(key, sort=False).indices.items():
+    for _, idx in table.groupby(SETTING_COLUMNS, sort=False, dropna=False).indices.items():
         rows = table.iloc[np.sort(idx)]
         first = rows.iloc[0]
         truth = _setting_truth(first)

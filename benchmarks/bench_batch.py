@@ -1,0 +1,99 @@
+"""Batch speed: run-samples per second per core, 2-thread scaling, per-chunk process overhead.
+
+Mini-study: D draws x 4 schemes (SINS, SRM 60, CRM 60/120, CRM 60/180) on the stationary (60 s)
+and ballistic (36.5 s) trajectories at 1 kHz, paper Table 1 IMU drawn from its distribution.
+Prints medians of --reps repetitions of the navigation of all draws (the truth is built once per
+setting and reported separately), for 1 and 2 threads, and the single-run path for comparison.
+
+Usage: python benchmarks/bench_batch.py [--draws 256] [--reps 5]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+
+import numpy as np
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--draws", type=int, default=256)
+    ap.add_argument("--reps", type=int, default=5)
+    args = ap.parse_args()
+
+    import numba
+
+    from crmsim import batch, config, plan, run
+
+    cfg = config.validate_config({
+        "seed": 1, "imu_models": {"t1": {"spec": "paper_table1", "distribution": "normal"}},
+        "studies": {"mini": {"trajectories": ["stationary", "ballistic"], "duration_s": {"stationary": 60},
+                             "imu_models": ["t1"], "draws": args.draws,
+                             "schemes": [{"scheme": "sins"}, {"scheme": "srm", "omega_r1_dps": [60]},
+                                         {"scheme": "crm", "omega_r1_dps": [60], "k": [2, 3]}]}}})
+    table = plan.expand_config(cfg)
+    print(f"load average {os.getloadavg()[0]:.2f}; {len(table)} runs; numba threads available {numba.config.NUMBA_NUM_THREADS}")
+    # truth once per setting (what every chunk pays once)
+    t0 = time.perf_counter()
+    truths = {}
+    for key, g in table.groupby(["trajectory", "scheme", "omega_r2_dps"]):
+        truths[key] = batch._setting_truth(g.iloc[0])
+    t_truth = time.perf_counter() - t0
+    run_samples = int(sum(len(g) * truths[k].n for k, g in table.groupby(["trajectory", "scheme", "omega_r2_dps"])))
+    print(f"truth for {len(truths)} settings: {t_truth:.2f} s")
+    opts = batch.options_from_config(cfg)
+    timings = {}
+    for threads in (1, 2):
+        opts.threads = threads
+        batch.run(table[table.draw < 2], opts)              # warm-up (JIT load)
+        ts = []
+        for _ in range(args.reps):
+            a = time.perf_counter()
+            batch.run(table, opts)
+            ts.append(time.perf_counter() - a)
+        timings[threads] = statistics.median(ts)
+        print(f"{threads} thread(s): {timings[threads]:.2f} s median of {args.reps} -> "
+              f"{1e9 * timings[threads] * threads / run_samples:.1f} ns per run-sample per core, "
+              f"{run_samples / timings[threads] / 1e6:.1f} M run-samples/s")
+    print(f"2-thread speed-up: {timings[1] / timings[2]:.2f}x (includes the per-setting truth)")
+    # single-run path on the same runs (a few of them)
+    from crmsim import imu, platform, trajectory
+    spec = batch._spec_for(cfg["imu_models"], "t1")
+    sample = table.sample(8, random_state=0)
+    ts = []
+    for _, r in sample.iterrows():
+        sch = platform.make_scheme(r.scheme, None if r.scheme == "sins" else r.omega_r1_dps,
+                                   omega_r2_dps=r.omega_r2_dps if r.scheme == "crm" else None)
+        a = time.perf_counter()
+        res = run.simulate(trajectory.load_trajectory(r.trajectory), sch, imu=spec, draw=int(r.draw),
+                           study_seed=1, duration=None if np.isnan(r.duration_s) else r.duration_s)
+        ts.append((time.perf_counter() - a) / res.samples)
+    print(f"single-run path (truth + navigation per run): {1e9 * statistics.median(ts):.1f} ns per sample")
+    # per-chunk process overhead: fresh interpreter, cached JIT, one tiny chunk, Parquet write
+    with tempfile.TemporaryDirectory() as d:
+        code = textwrap.dedent(f"""
+            from crmsim import batch, config, plan
+            cfg = config.validate_config({{"seed": 1, "imu_models": {{"t1": {{"spec": "paper_table1"}}}},
+                "studies": {{"o": {{"trajectories": ["stationary"], "duration_s": {{"stationary": 0.01}},
+                "imu_models": ["t1"], "draws": 1, "schemes": [{{"scheme": "crm", "omega_r1_dps": [60], "k": [2]}}]}}}}}})
+            p = plan.assign_chunks(plan.expand_config(cfg), 1e9)
+            batch.run_chunk_to_files(p, 0, batch.options_from_config(cfg, threads=1), {d!r})
+        """)
+        subprocess.run([sys.executable, "-c", code], check=True)  # warm the cache
+        over = []
+        for _ in range(5):
+            a = time.perf_counter()
+            subprocess.run([sys.executable, "-c", code], check=True)
+            over.append(time.perf_counter() - a)
+    print(f"per-chunk process overhead (imports, cached JIT load, one tiny chunk, Parquet write): "
+          f"{statistics.median(over):.2f} s median of 5")
+
+
+if __name__ == "__main__":
+    main()
