@@ -52,8 +52,27 @@ def test_chunks_respect_budget_and_are_reproducible():
     pd.testing.assert_frame_equal(c1, c2)
     n = plan.estimated_samples(c1)
     for _, g in c1.assign(n=n).groupby("chunk"):
-        assert g.n.sum() <= 5e5 or len(g) == 1
-    assert (np.diff(c1.chunk) >= 0).all()
+        # within budget, or a single draw that alone exceeds it
+        assert g.n.sum() <= 5e5 or g.draw.nunique() == 1
+        assert g.trajectory.nunique() == 1 and g.imu_model.nunique() == 1 and g.omega_r1_dps.nunique() == 1
+    assert all(c.startswith("trajectory~") and "/block~" in c and "=" not in c for c in c1.chunk)
+
+
+def test_growing_draws_keeps_existing_chunks():
+    import copy
+    small = config.validate_config(copy.deepcopy(BASE))
+    big_raw = copy.deepcopy(BASE)
+    big_raw["studies"]["s"]["draws"] = 7
+    big = config.validate_config(big_raw)
+    a = plan.assign_chunks(plan.expand_config(small), 2.5e5)
+    b = plan.assign_chunks(plan.expand_config(big), 2.5e5)
+    old = b[b.run_id.isin(a.run_id)].set_index("run_id").chunk
+    assert (a.set_index("run_id").chunk.loc[old.index] == old).all()
+    # every chunk that holds only old draws has exactly the same runs as before
+    full_old = [c for c, g in b.groupby("chunk") if g.run_id.isin(a.run_id).all()]
+    for c in full_old:
+        assert set(b[b.chunk == c].run_id) == set(a[a.chunk == c].run_id)
+    assert full_old
 
 
 @pytest.mark.parametrize("mutate,field", [

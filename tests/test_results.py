@@ -38,7 +38,7 @@ def test_every_reader_sees_the_same_typed_columns(study_dir):
     b = pd.read_parquet(folder)
     c = results.load(f)
     d = results.load(folder)
-    assert len(a) == 9 and len(list(folder.glob("*.parquet"))) > 1
+    assert len(a) == 9 and len(list(folder.rglob("*.parquet"))) > 1
     for other in (b, c, d):
         assert list(other.columns) == list(a.columns)
         assert (other.dtypes.astype(str).to_numpy() == a.dtypes.astype(str).to_numpy()).all()
@@ -49,7 +49,7 @@ def test_every_reader_sees_the_same_typed_columns(study_dir):
     assert a.dtypes["ph_final_m"] == np.float64 and c.attrs["config_digest"]
     con = duckdb.connect()
     x = con.execute(f"SELECT * FROM read_parquet('{f}') ORDER BY run_id").df()
-    y = con.execute(f"SELECT * FROM read_parquet('{folder}/*.parquet') ORDER BY run_id").df()
+    y = con.execute(f"SELECT * FROM read_parquet('{folder}/**/*.parquet') ORDER BY run_id").df()
     assert list(x.columns) == list(a.columns) == list(y.columns)
     assert (x.dtypes.astype(str).to_numpy() == y.dtypes.astype(str).to_numpy()).all()
     np.testing.assert_array_equal(x.ph_final_m.to_numpy(), a.sort_values("run_id").ph_final_m.to_numpy())

@@ -163,25 +163,22 @@ def read_plan(path) -> pd.DataFrame:
     return df
 
 
-def run_chunk_to_files(plan_df: pd.DataFrame, chunk: int, options: BatchOptions, study_dir, progress=None):
+def run_chunk_to_files(plan_df: pd.DataFrame, chunk: str, options: BatchOptions, study_dir, progress=None):
     """Simulate one chunk of a study's plan and write its runs and time-series files atomically.
 
-    Returns (runs path, time-series path).  Either both files exist afterwards or
-    neither does from this call (the time series is written first, the runs file
-    last, each by rename).
+    Returns (runs path, time-series path).  The time series is written first and
+    the runs file last, each by rename, so a runs file exists only when its
+    chunk is complete.
     """
-    from pathlib import Path
-
+    from .errors import ConfigError
     from .results import chunk_path, write_runs, write_timeseries_table
 
     rows = plan_df[plan_df.chunk == chunk]
     if rows.empty:
-        from .errors import ConfigError
-        raise ConfigError("chunk", chunk, f"0..{int(plan_df.chunk.max())}")
+        raise ConfigError("chunk", chunk, "a chunk label of the plan")
     res, ts = run(rows, options, progress=progress)
-    study_dir = Path(study_dir)
-    ts_path = study_dir / "timeseries" / f"chunk~{int(chunk):04d}.parquet"
-    runs_path = chunk_path(study_dir, chunk)
+    ts_path = chunk_path(study_dir, chunk, "timeseries")
+    runs_path = chunk_path(study_dir, chunk, "runs")
     write_timeseries_table(ts, ts_path)
     write_runs(res, runs_path)
     return runs_path, ts_path

@@ -1,7 +1,7 @@
 """``crmsim batch CONFIG.yaml --out results/``: run studies without Snakemake.
 
-Writes, per study, ``<out>/<study>/plan.parquet``, one ``runs/chunk~NNNN.parquet``
-and ``timeseries/chunk~NNNN.parquet`` per chunk, and the consolidated
+Writes, per study, ``<out>/<study>/plan.parquet``, one ``runs/<chunk>.parquet``
+and ``timeseries/<chunk>.parquet`` per chunk (``trajectory~T/imu~M/omega_r1~W/block~B``), and the consolidated
 ``<out>/<study>/runs.parquet`` once every chunk of the study is present.
 Chunks whose file already exists are skipped (an interrupted batch resumes).
 """
@@ -59,7 +59,7 @@ def run(args) -> int:
         plans[study] = p
         batch.write_plan(p, out / study / "plan.parquet")
         for c in sorted(p.chunk.unique()):
-            jobs.append((study, int(c)))
+            jobs.append((study, c))
     n_chunks = len(jobs)
     if args.chunk is not None:
         i, n = args.chunk

@@ -152,26 +152,36 @@ def sort_plan(plan: pd.DataFrame) -> pd.DataFrame:
     return plan.loc[order].reset_index(drop=True)
 
 
-def assign_chunks(plan: pd.DataFrame, run_samples_per_chunk: float) -> pd.DataFrame:
-    """Add a ``chunk`` column: consecutive runs (canonical order) up to a run-sample budget each.
+CHUNK_GROUP_COLUMNS = ["trajectory", "imu_model", "omega_r1_dps"]
 
-    Depends only on the plan and the budget, never on the machine, so chunk
-    files are reproducible.
+
+def chunk_label(trajectory: str, imu_model: str, omega_r1_dps: float, block: int) -> str:
+    """Relative path of a chunk inside ``runs/`` (and ``timeseries/``), folder names ``key~value``."""
+    return f"trajectory~{trajectory}/imu~{imu_model}/omega_r1~{format(float(omega_r1_dps), '.10g')}/block~{int(block):03d}"
+
+
+def assign_chunks(plan: pd.DataFrame, run_samples_per_chunk: float) -> pd.DataFrame:
+    """Add a ``chunk`` column (see chunk_label): runs grouped by (trajectory, IMU model, omega_r1) and
+    split into blocks of draws, each block holding every K of its group.
+
+    The block size is the number of draws whose runs fit the run-sample budget,
+    so it depends on the run length and on how many schemes share the group,
+    never on the machine or on the total number of draws: growing ``draws``
+    adds blocks and leaves the existing chunk files valid.
     """
     if not run_samples_per_chunk > 0:
+        from .errors import ConfigError
         raise ConfigError("chunk.run_samples", run_samples_per_chunk, "> 0")
-    plan = sort_plan(plan)
-    chunks = np.zeros(len(plan), dtype=np.int64)
-    acc = 0.0
-    c = 0
-    for i, (study, n) in enumerate(zip(plan.study, estimated_samples(plan))):
-        if i > 0:
-            if plan.study.iat[i - 1] != study:      # chunk numbers restart in every study folder
-                c, acc = 0, 0.0
-            elif acc + n > run_samples_per_chunk:
-                c, acc = c + 1, 0.0
-        chunks[i] = c
-        acc += n
-    plan = plan.copy()
-    plan["chunk"] = chunks
+    plan = sort_plan(plan).copy()
+    samples = estimated_samples(plan)
+    labels = np.empty(len(plan), dtype=object)
+    for _, idx in plan.groupby(["study", *CHUNK_GROUP_COLUMNS], sort=False).indices.items():
+        g = plan.iloc[idx]
+        n_settings = g.groupby(SETTING_COLUMNS, dropna=False).ngroups
+        per_draw = float(samples[idx].max()) * n_settings
+        draws_per_block = max(1, int(run_samples_per_chunk // per_draw))
+        first = g.iloc[0]
+        for j, d in zip(idx, g.draw.to_numpy()):
+            labels[j] = chunk_label(first.trajectory, first.imu_model, first.omega_r1_dps, int(d) // draws_per_block)
+    plan["chunk"] = labels.astype(str)
     return plan

@@ -38,7 +38,7 @@ PLAN_FIELDS = [
     pa.field("run_id", pa.string()), pa.field("earth", _DICT), pa.field("rate_hz", pa.float64()),
     pa.field("duration_s", pa.float64()), pa.field("spin", _DICT), pa.field("timeseries", pa.bool_()),
 ]
-PLAN_SCHEMA = pa.schema(PLAN_FIELDS + [pa.field("chunk", pa.int64())])
+PLAN_SCHEMA = pa.schema(PLAN_FIELDS + [pa.field("chunk", pa.string())])
 
 #: The one schema of per-run results; every writer casts to it.
 RUNS_SCHEMA = pa.schema(
@@ -173,9 +173,10 @@ def write_imu_file(truth, draw, path):
 
 # ----------------------------------------------------------------------------- chunks and consolidation
 
-def chunk_path(study_dir, chunk: int) -> Path:
-    """Per-job file: ``<study>/runs/chunk~NNNN.parquet`` (``key~value``, never ``key=value``)."""
-    return Path(study_dir) / "runs" / f"chunk~{int(chunk):04d}.parquet"
+def chunk_path(study_dir, chunk: str, kind: str = "runs") -> Path:
+    """Per-job file ``<study>/<kind>/<chunk>.parquet`` with ``chunk`` from crmsim.plan.chunk_label
+    (folder names ``key~value``, never ``key=value``: see CONVENTIONS, Parquet)."""
+    return Path(study_dir) / kind / f"{chunk}.parquet"
 
 
 def write_runs(df: pd.DataFrame, path):
@@ -220,7 +221,9 @@ def consolidate(study_dir, out=None, row_group_size: int = 65536) -> Path:
     study_dir = Path(study_dir)
     table = read_runs_table(study_dir / "runs")
     df = table.to_pandas()
-    df = df.sort_values(SORT_KEYS, kind="mergesort").reset_index(drop=True)
+    # sort on the text of dictionary columns (category order would follow first appearance)
+    keys = df[SORT_KEYS].astype({c: str for c in SORT_KEYS if isinstance(df[c].dtype, pd.CategoricalDtype)})
+    df = df.loc[keys.sort_values(SORT_KEYS, kind="mergesort").index].reset_index(drop=True)
     out = Path(out) if out is not None else study_dir / "runs.parquet"
     write_table_atomic(to_table(df, RUNS_SCHEMA), out, row_group_size=row_group_size)
     return out
