@@ -137,13 +137,35 @@ def default_run_samples_per_chunk(cfg: dict) -> float:
     return float((cfg.get("chunk") or {}).get("run_samples", 2.0e8))
 
 
-def options_from_config(cfg: dict, threads=None) -> BatchOptions:
-    from .config import config_digest
+RUN_OPTION_KEYS = ("divergence_bound_m", "error_rate_hz", "timeseries_rate_hz")
 
-    return BatchOptions(imu_models=cfg["imu_models"], divergence_bound_m=float(cfg["divergence_bound_m"]),
-                        error_rate_hz=float(cfg["error_rate_hz"]), threads=threads,
-                        timeseries_rate_hz=float(cfg.get("timeseries_rate_hz", DEFAULT_TIMESERIES_RATE_HZ)),
-                        config_digest=config_digest(cfg))
+
+def run_options(cfg: dict) -> dict:
+    """The config values (besides the plan rows and IMU models) that change a run's result."""
+    return {"divergence_bound_m": float(cfg["divergence_bound_m"]), "error_rate_hz": float(cfg["error_rate_hz"]),
+            "timeseries_rate_hz": float(cfg.get("timeseries_rate_hz", DEFAULT_TIMESERIES_RATE_HZ))}
+
+
+def provenance_digest(imu_models: dict, options: dict) -> str:
+    """Digest of what, beyond the run's own parameters (its run_id), produced a result row:
+    the IMU models' definitions and the run options.  Identical from the CLI and the workflow."""
+    import hashlib
+    import json
+
+    blob = json.dumps({"imu_models": imu_models, "options": options}, sort_keys=True, default=str).encode()
+    return hashlib.blake2b(blob, digest_size=8).hexdigest()
+
+
+def make_options(imu_models: dict, options: dict, threads=None) -> BatchOptions:
+    return BatchOptions(imu_models=imu_models, divergence_bound_m=options["divergence_bound_m"],
+                        error_rate_hz=options["error_rate_hz"], timeseries_rate_hz=options["timeseries_rate_hz"],
+                        threads=threads, config_digest=provenance_digest(imu_models, options))
+
+
+def options_from_config(cfg: dict, threads=None, models=None) -> BatchOptions:
+    """Batch options for the IMU models ``models`` (default: all of the config's)."""
+    names = list(cfg["imu_models"]) if models is None else list(models)
+    return make_options({m: cfg["imu_models"][m] for m in names}, run_options(cfg), threads)
 
 
 def write_plan(plan_df: pd.DataFrame, path):

@@ -48,7 +48,6 @@ def run(args) -> int:
     if args.threads is not None and args.threads < 1:
         raise ConfigError("threads", args.threads, "an integer >= 1")
     cfg = config.load_config(args.config)
-    opts = batch.options_from_config(cfg, threads=args.threads)
     full = plan.expand_config(cfg, args.study)
     budget = batch.default_run_samples_per_chunk(cfg)
     out = Path(args.out)
@@ -70,6 +69,8 @@ def run(args) -> int:
           file=sys.stderr)
     with tqdm(total=total, unit="run", desc="runs", file=sys.stderr, disable=total == 0) as bar:
         for study, c in todo:
+            rows = plans[study][plans[study].chunk == c]
+            opts = batch.options_from_config(cfg, threads=args.threads, models=sorted(set(rows.imu_model)))
             batch.run_chunk_to_files(plans[study], c, opts, out / study, progress=bar.update)
     for study, p in plans.items():
         if all(chunk_path(out / study, c).exists() for c in p.chunk.unique()):

@@ -36,7 +36,7 @@ import yaml
 from .errors import ConfigError
 
 _TOP_KEYS = {"seed", "rate_hz", "earth", "spin", "imu_models", "studies", "divergence_bound_m", "error_rate_hz",
-             "chunk", "report"}
+             "timeseries_rate_hz", "chunk", "report"}
 _STUDY_KEYS = {"trajectories", "duration_s", "imu_models", "draws", "schemes", "timeseries", "description",
                "rate_hz", "earth", "spin"}
 _SCHEME_KEYS = {"scheme", "omega_r1_dps", "k", "pairs_dps", "omega_r2_dps"}

@@ -1,0 +1,128 @@
+"""Library side of the Snakemake workflow: every rule's work, called by thin scripts.
+
+Each function takes plain values and explicit file paths (the rule's declared
+inputs and outputs), so a job runs from its declared inputs alone in a fresh
+process, under any executor.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import batch, plan, results
+
+
+def study_plan(config: dict, study: str) -> pd.DataFrame:
+    """The chunked run table of one study (deterministic; also used at DAG-building time)."""
+    from .config import validate_config
+
+    cfg = validate_config(config)
+    table = plan.expand_study(cfg, study)
+    return plan.assign_chunks(table, batch.default_run_samples_per_chunk(cfg))
+
+
+def chunk_rows(study_plan_df: pd.DataFrame, chunk: str) -> list[dict]:
+    """The plan rows of one chunk as JSON-able dicts (a job's params: they change iff the chunk does)."""
+    rows = study_plan_df[study_plan_df.chunk == chunk]
+    out = json.loads(rows.to_json(orient="records"))
+    for r in out:
+        if r["duration_s"] is None:
+            r["duration_s"] = float("nan")
+        if r["K"] is None:
+            r["K"] = float("nan")
+    return out
+
+
+def write_study_plan(config: dict, study: str, out):
+    batch.write_plan(study_plan(config, study), out)
+
+
+def warm_kernels(out):
+    """Compile (or load from the numba cache) every kernel once, then touch ``out``."""
+    from . import imu, platform, run, trajectory
+
+    spec = imu.load_imu_spec("paper_table1")
+    d = imu.draw_imu(spec, 0, 0)
+    for name in ("stationary", "ballistic"):
+        t = run.build_truth(trajectory.load_trajectory(name), platform.make_scheme("crm", 60, k=2), 1000.0, 0.02)
+        run.navigate_draw(t, d, timeseries_rate_hz=10.0)
+        run.measured_increments(t, d)
+    cfg = {"seed": 0, "imu_models": {"m": {"spec": "paper_table1"}},
+           "studies": {"w": {"trajectories": ["stationary"], "duration_s": {"stationary": 0.02}, "imu_models": ["m"],
+                             "draws": 2, "schemes": [{"scheme": "crm", "omega_r1_dps": [60], "k": [2]}]}}}
+    from .config import validate_config
+    c = validate_config(cfg)
+    batch.run(plan.expand_config(c), batch.options_from_config(c, threads=1))
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    Path(out).write_text("numba kernels compiled\n")
+
+
+def run_chunk(rows: list[dict], imu_models: dict, options: dict, runs_out, timeseries_out, threads: int = 1):
+    """Simulate the runs of one chunk and write its two Parquet files (atomically, runs file last).
+
+    rows: the chunk's plan rows (chunk_rows); imu_models: name -> {spec, distribution} for the
+    models the rows use; options: batch.run_options of the config.  Nothing else is read.
+    """
+    table = pd.DataFrame(rows)
+    table["duration_s"] = table["duration_s"].astype(float)
+    table["K"] = table["K"].astype(float)
+    res, ts = batch.run(table, batch.make_options(imu_models, options, threads=threads))
+    results.write_timeseries_table(ts, timeseries_out)
+    results.write_runs(res, runs_out)
+    return len(res)
+
+
+#: columns summarised per grid point (with how to get them from a run row)
+SUMMARY_MEASURES = {
+    "ph_final_m": lambda d: d["ph_final_m"],
+    "abs_pU_final_m": lambda d: d["pU_final_m"].abs(),
+    "abs_roll_maxabs_deg": lambda d: d["roll_maxabs_deg"].abs(),
+    "abs_pitch_maxabs_deg": lambda d: d["pitch_maxabs_deg"].abs(),
+    "abs_yaw_maxabs_deg": lambda d: d["yaw_maxabs_deg"].abs(),
+    "v3_final_mps": lambda d: d["v3_final_mps"],
+}
+GRID_COLUMNS = ["study", "trajectory", "imu_model", "scheme", "K", "omega_r1_dps", "omega_r2_dps"]
+
+
+def summarize(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per grid point: run counts (ok, diverged) and median, 5 % and 95 % quantiles of each measure
+    over the runs that did not diverge."""
+    df = runs.copy()
+    for c in ("study", "trajectory", "imu_model", "scheme"):
+        df[c] = df[c].astype(str)
+    ok = df.status.astype(str) == "ok"
+    rows = []
+    for key, g in df.groupby(GRID_COLUMNS, dropna=False, sort=True):
+        r = dict(zip(GRID_COLUMNS, key))
+        gok = g[ok.loc[g.index]]
+        r["n_runs"] = len(g)
+        r["n_diverged"] = int((~ok.loc[g.index]).sum())
+        for name, f in SUMMARY_MEASURES.items():
+            v = f(gok).to_numpy(float)
+            r[f"{name}_median"] = float(np.median(v)) if len(v) else float("nan")
+            r[f"{name}_p05"] = float(np.quantile(v, 0.05)) if len(v) else float("nan")
+            r[f"{name}_p95"] = float(np.quantile(v, 0.95)) if len(v) else float("nan")
+        rows.append(r)
+    return pd.DataFrame(rows)
+
+
+def aggregate_study(runs_files, timeseries_files, runs_out, summary_out, timeseries_out):
+    """Consolidate a study's chunk files into runs.parquet, summary.parquet and timeseries.parquet."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    tables = [results.read_runs_table(f) for f in sorted(map(str, runs_files))]
+    df = pa.concat_tables(tables).to_pandas() if tables else results.RUNS_SCHEMA.empty_table().to_pandas()
+    keys = df[results.SORT_KEYS].astype({c: str for c in results.SORT_KEYS
+                                         if isinstance(df[c].dtype, pd.CategoricalDtype)})
+    df = df.loc[keys.sort_values(results.SORT_KEYS, kind="mergesort").index].reset_index(drop=True)
+    results.write_table_atomic(results.to_table(df, results.RUNS_SCHEMA), runs_out, row_group_size=65536)
+    summ = summarize(df)
+    results.write_table_atomic(pa.Table.from_pandas(summ, preserve_index=False), summary_out)
+    ts = [pq.read_table(f, schema=results.TIMESERIES_SCHEMA) for f in sorted(map(str, timeseries_files))]
+    tst = pa.concat_tables(ts) if ts else results.TIMESERIES_SCHEMA.empty_table()
+    tst = tst.sort_by([("run_id", "ascending"), ("t", "ascending")])
+    results.write_table_atomic(tst, timeseries_out, row_group_size=131072)
