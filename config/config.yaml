@@ -1,0 +1,82 @@
+# crmsim default study: the paper's K-value question asked properly.
+# Every key is validated against workflow/schemas/config.schema.yaml before any job runs.
+# Units: deg/s for rotation rates, s, Hz, m; IMU error magnitudes live in the IMU spec files.
+
+# Study seed. Every IMU draw (constants and noise) derives from SeedSequence(seed, spawn_key=(draw, ...)):
+# draw d is the same IMU realisation for every scheme, K, rate and trajectory (paired comparisons).
+seed: 2022
+
+# IMU sample rate (Hz). 1 kHz keeps the algorithmic error of an ideal IMU below 1 mm (see README).
+rate_hz: 1000
+
+# Earth model, the same in truth and navigation: full (WGS-84, Earth and transport rate) or
+# simplified (the paper's: none of them, g = 9.80665 m/s^2).
+earth: full
+
+# decoupled: platform A cancels the projectile's roll (the IMU turns at omega_r1 in the non-spinning frame);
+# strapped: the IMU also sees the 45 rad/s spin.
+spin: decoupled
+
+# Rate (Hz) at which errors are evaluated for the statistics (final, signed max-abs, rms) and the
+# divergence check.
+error_rate_hz: 100
+
+# Rate (Hz) of the stored error time series (for the runs a study selects under `timeseries`).
+timeseries_rate_hz: 10
+
+# A run whose 3-D position error exceeds this (m), or goes non-finite, stops with status "diverged".
+divergence_bound_m: 1000000.0
+
+# Work per simulate job, in run-samples (runs x IMU samples). At ~160 ns per run-sample this is
+# ~30 s of compute per job locally; raise it for a cluster (minutes per job).
+chunk:
+  run_samples: 200000000
+
+# IMU error models: a built-in spec name (config/imu/*.yaml) or a YAML path, and how its values are used:
+# fixed (the values themselves) or normal (each constant drawn per axis as N(0, value^2)).
+imu_models:
+  # The paper's idealisation: Table 1 biases and white noise only.
+  bias_only: {spec: bias_only, distribution: normal}
+  # All of Table 1: biases, scale factors, installation errors, noise.
+  table1: {spec: paper_table1, distribution: normal}
+
+# The report's title and output folder (reports/ for this file; reports/<name>/ for other config files).
+report:
+  name: default
+  title: "Does the K-value optimum hold? crmsim default study"
+
+studies:
+  # K sweep at fixed omega_r1 (0 is SRM; K = omega_r2 / omega_r1), plus a SINS baseline.
+  k_sweep:
+    description: "K sweep at omega_r1 = 30 and 60 deg/s on the four trajectories, two IMU models"
+    trajectories: [stationary, yaw_manoeuvre, accel_decel, ballistic]
+    # run length per trajectory (s); the others use their own (ballistic: until it is back at launch height)
+    duration_s: {stationary: 60}
+    imu_models: [bias_only, table1]
+    # paired draws per grid point
+    draws: 50
+    schemes:
+      - {scheme: sins}
+      - {scheme: crm, omega_r1_dps: [30, 60], k: [-4, -3, -2, -1, "-1/2", 0, "1/4", "1/3", "1/2", 1, 2, 3, 4]}
+  # The paper's Table 5: K = 2 at eight platform-A rates, stationary.
+  same_k:
+    description: "K = 2 with omega_r1 from 5 to 100 deg/s (paper Table 5), stationary"
+    trajectories: [stationary]
+    duration_s: {stationary: 60}
+    imu_models: [bias_only, table1]
+    draws: 50
+    schemes:
+      - {scheme: crm, omega_r1_dps: [5, 10, 20, 30, 40, 50, 60, 100], k: [2]}
+  # The paper's Table 2 rate pairs as printed (omega_r1 varies with K) and the Table 7 ballistic
+  # comparison SINS / SRM / CRM 60/120, with error time series for the envelope figure.
+  paper_schemes:
+    description: "Paper Table 2 rate pairs and the Table 7 SINS/SRM/CRM ballistic comparison"
+    trajectories: [stationary, ballistic]
+    duration_s: {stationary: 60}
+    imu_models: [table1]
+    draws: 50
+    schemes:
+      - {scheme: sins}
+      - {scheme: srm, omega_r1_dps: [60]}
+      - {scheme: crm, pairs_dps: [[180, 45], [180, 60], [120, 60], [120, 120], [120, 0], [60, 120], [60, 180], [45, 180]]}
+    timeseries: {draws: 20, trajectories: [ballistic]}

@@ -1,0 +1,5 @@
+# Statistics, figures and report (filled in by the statistics/report work).
+
+
+def analysis_targets(wildcards):
+    return []

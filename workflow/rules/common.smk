@@ -1,0 +1,93 @@
+# Configuration check and the named input functions every rule uses (no lambdas in rules).
+import os
+
+from snakemake.utils import validate
+
+validate(config, "../schemas/config.schema.yaml")
+
+from crmsim import batch as _batch
+from crmsim import pipeline as _pipeline
+from crmsim.config import validate_config as _validate_config
+from crmsim.errors import ConfigError as _ConfigError
+
+try:
+    CONFIG = _validate_config(config)
+    STUDIES = list(CONFIG["studies"])
+    # the chunked plan of every study, computed once when the DAG is built (deterministic)
+    PLANS = {s: _pipeline.study_plan(CONFIG, s) for s in STUDIES}
+except _ConfigError as exc:
+    raise WorkflowError(f"config: {exc}")
+
+REPORT_NAME = CONFIG.get("report", {}).get("name", "default")
+REPORT_DIR = "reports" if REPORT_NAME == "default" else f"reports/{REPORT_NAME}"
+
+
+wildcard_constraints:
+    study="[A-Za-z0-9_]+",
+    chunk="trajectory~[^/]+/imu~[^/]+/omega_r1~[^/]+/block~[0-9]+",
+
+
+def study_chunks(study):
+    return sorted(PLANS[study].chunk.unique())
+
+
+def chunk_runs_files(wildcards):
+    return [f"results/{wildcards.study}/runs/{c}.parquet" for c in study_chunks(wildcards.study)]
+
+
+def chunk_timeseries_files(wildcards):
+    return [f"results/{wildcards.study}/timeseries/{c}.parquet" for c in study_chunks(wildcards.study)]
+
+
+def chunk_rows(wildcards):
+    return _pipeline.chunk_rows(PLANS[wildcards.study], wildcards.chunk)
+
+
+def chunk_imu_models(wildcards):
+    rows = PLANS[wildcards.study]
+    used = sorted(set(rows[rows.chunk == wildcards.chunk].imu_model))
+    return {m: CONFIG["imu_models"][m] for m in used}
+
+
+def run_options(wildcards):
+    return _batch.run_options(CONFIG)
+
+
+def study_config(wildcards):
+    """What the plan of one study depends on (its block, the IMU models it uses, the shared options)."""
+    st = CONFIG["studies"][wildcards.study]
+    keys = ("seed", "rate_hz", "earth", "spin", "chunk")
+    models = st.get("imu_models", list(CONFIG["imu_models"])[:1])
+    return {
+        **{k: CONFIG.get(k) for k in keys},
+        "imu_models": {m: CONFIG["imu_models"][m] for m in models},
+        "studies": {wildcards.study: st},
+    }
+
+
+def chunk_runtime_min(wildcards):
+    rows = PLANS[wildcards.study]
+    n = float(_pipeline.plan.estimated_samples(rows[rows.chunk == wildcards.chunk]).sum())
+    # ~160 ns per run-sample measured locally (benchmarks/bench_batch.py); 3x margin, at least 5 min
+    return max(5, int(3 * n * 160e-9 / 60) + 1)
+
+
+def all_runs_files(wildcards):
+    return expand("results/{study}/runs.parquet", study=STUDIES)
+
+
+def all_summary_files(wildcards):
+    return expand("results/{study}/summary.parquet", study=STUDIES)
+
+
+def all_timeseries_files(wildcards):
+    return expand("results/{study}/timeseries.parquet", study=STUDIES)
+
+
+def all_targets(wildcards):
+    return (
+        expand("results/{study}/plan.parquet", study=STUDIES)
+        + all_runs_files(wildcards)
+        + all_summary_files(wildcards)
+        + analysis_targets(wildcards)
+    )

@@ -1,0 +1,123 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: crmsim study configuration (config/config.yaml)
+type: object
+additionalProperties: false
+required: [imu_models, studies]
+$defs:
+  rate_dps:
+    type: number
+    minimum: -3600
+    maximum: 3600
+    not: {const: 0}
+  k_value:
+    description: K = omega_r2 / omega_r1, a number or a fraction string 'p/q'
+    oneOf:
+      - type: number
+        minimum: -100
+        maximum: 100
+      - type: string
+        pattern: "^-?[0-9]+(\\.[0-9]+)?(/[1-9][0-9]*)?$"
+  trajectory:
+    description: a built-in trajectory or a YAML file path
+    oneOf:
+      - enum: [stationary, yaw_manoeuvre, accel_decel, ballistic]
+      - type: string
+        pattern: "\\.ya?ml$"
+  scheme:
+    type: object
+    additionalProperties: false
+    required: [scheme]
+    properties:
+      scheme: {enum: [sins, srm, crm]}
+      omega_r1_dps:
+        type: array
+        minItems: 1
+        items: {$ref: "#/$defs/rate_dps"}
+      omega_r2_dps:
+        type: array
+        minItems: 1
+        items: {type: number, minimum: -3600, maximum: 3600}
+      k:
+        type: array
+        minItems: 1
+        items: {$ref: "#/$defs/k_value"}
+      pairs_dps:
+        type: array
+        minItems: 1
+        items:
+          type: array
+          minItems: 2
+          maxItems: 2
+          prefixItems:
+            - {$ref: "#/$defs/rate_dps"}
+            - {type: number, minimum: -3600, maximum: 3600}
+  study:
+    type: object
+    additionalProperties: false
+    required: [trajectories, schemes]
+    properties:
+      description: {type: string}
+      trajectories:
+        type: array
+        minItems: 1
+        items: {$ref: "#/$defs/trajectory"}
+      duration_s:
+        description: run length per trajectory (s)
+        type: object
+        additionalProperties: {type: number, exclusiveMinimum: 0, maximum: 100000}
+      imu_models:
+        type: array
+        minItems: 1
+        items: {type: string}
+      draws: {type: integer, minimum: 1, maximum: 1000000, default: 1}
+      schemes:
+        type: array
+        minItems: 1
+        items: {$ref: "#/$defs/scheme"}
+      timeseries:
+        type: object
+        additionalProperties: false
+        properties:
+          draws: {type: integer, minimum: 0, default: 0}
+          trajectories:
+            type: array
+            items: {$ref: "#/$defs/trajectory"}
+      rate_hz: {type: number, exclusiveMinimum: 0, maximum: 100000}
+      earth: {enum: [full, simplified]}
+      spin: {enum: [decoupled, strapped]}
+properties:
+  seed: {type: integer, minimum: 0, default: 0, description: study seed of every IMU draw}
+  rate_hz: {type: number, exclusiveMinimum: 0, maximum: 100000, default: 1000, description: IMU sample rate (Hz)}
+  earth: {enum: [full, simplified], default: full}
+  spin: {enum: [decoupled, strapped], default: decoupled}
+  error_rate_hz: {type: number, exclusiveMinimum: 0, default: 100}
+  timeseries_rate_hz: {type: number, exclusiveMinimum: 0, default: 10}
+  divergence_bound_m: {type: number, exclusiveMinimum: 0, default: 1000000.0}
+  chunk:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      run_samples: {type: number, exclusiveMinimum: 0, default: 200000000.0}
+  report:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      name: {type: string, pattern: "^[A-Za-z0-9_-]+$", default: default}
+      title: {type: string, default: "crmsim report"}
+  imu_models:
+    type: object
+    minProperties: 1
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [spec]
+      properties:
+        spec: {type: string}
+        distribution: {enum: [fixed, normal], default: fixed}
+  studies:
+    type: object
+    minProperties: 1
+    propertyNames: {pattern: "^[A-Za-z0-9_]+$"}
+    additionalProperties: {$ref: "#/$defs/study"}

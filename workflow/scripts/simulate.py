@@ -1,0 +1,13 @@
+"""Snakemake adapter: simulate one chunk (its rows come as params, so the job needs nothing else)."""
+import time
+
+import numba
+
+from crmsim import pipeline
+
+numba.set_num_threads(snakemake.threads)    # snakemake sets OMP/BLAS threads, not numba's
+with open(snakemake.log[0], "w") as log:
+    t0 = time.perf_counter()
+    n = pipeline.run_chunk(snakemake.params.rows, snakemake.params.imu_models, snakemake.params.options,
+                           snakemake.output.runs, snakemake.output.timeseries, threads=snakemake.threads)
+    print(f"{n} runs of {snakemake.wildcards.chunk} in {time.perf_counter() - t0:.2f} s", file=log)
