@@ -15,6 +15,7 @@ logarithmic when the plotted positive values span more than :data:`LOG_SPAN`
 """
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import sys
@@ -91,6 +92,17 @@ def _new_figure(n_panels: int, *, panel_size=(3.6, 3.0), ncols: int | None = Non
     return fig, list(axes[:n_panels])
 
 
+@contextlib.contextmanager
+def _fixed_global_random(seed: int):
+    """Seed numpy's global generator for a block and restore the caller's state afterwards."""
+    state = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        yield
+    finally:
+        np.random.set_state(state)
+
+
 def _k_text(k: float) -> str:
     text = f"{float(k):.4g}"
     return f"{text}\n(SRM)" if float(k) == 0.0 else text
@@ -144,6 +156,8 @@ def plot_error_distribution(runs: pd.DataFrame, measure: str = "horizontal_posit
                             omega_r1_dps=None, *, trajectories=None, show_sins: bool = True) -> Figure:
     """Box plot with the individual draws (strip) of a measure per K, one panel per trajectory.
 
+    Boxes span the quartiles with the median marked; whiskers reach the 5th and
+    95th percentiles; every ok draw is a dot.
     runs: per-run results; measure: a registered measure or a column (its unit
     labels the axis); imu_model / omega_r1_dps (deg/s) select the study (optional
     when only one is present).  Diverged runs are left out and counted in the panel
@@ -173,13 +187,21 @@ def plot_error_distribution(runs: pd.DataFrame, measure: str = "horizontal_posit
             data = pd.DataFrame({"K": [_k_text(k) for k in sel["K"].astype(float).to_numpy()[use]],
                                  "value": values[use]})
             n_div = int((in_traj & ~_ok(sel)).sum())
-            if len(data):
-                sns.boxplot(data=data, x="K", y="value", order=order, color="0.85", linecolor="0.15",
-                            showfliers=False, width=0.6, linewidth=0.9, log_scale=log, ax=ax)
-                sns.stripplot(data=data, x="K", y="value", order=order, color="0.1", size=2.2, alpha=0.55,
-                              jitter=0.22, marker="o", log_scale=log, ax=ax)
-            elif log:
+            if log:
                 ax.set_yscale("log")
+            if len(data):
+                # Boxes by matplotlib (quartiles, whiskers at the 5th/95th percentiles, which do not depend
+                # on the axis scale); the individual draws by seaborn on the same category positions.
+                groups = [data["value"].to_numpy(float)[data["K"].to_numpy() == lab] for lab in order]
+                ax.boxplot(groups, positions=np.arange(len(order)), widths=0.6, whis=(5, 95), showfliers=False,
+                           patch_artist=True, orientation="vertical", tick_labels=order, zorder=1,
+                           boxprops={"facecolor": "0.88", "edgecolor": "0.15", "linewidth": 0.9},
+                           medianprops={"color": "0.0", "linewidth": 1.4},
+                           whiskerprops={"color": "0.15", "linewidth": 0.9},
+                           capprops={"color": "0.15", "linewidth": 0.9})
+                with _fixed_global_random(0):  # seaborn's jitter draws from numpy's global generator
+                    sns.stripplot(data=data, x="K", y="value", order=order, color="0.1", size=2.2, alpha=0.55,
+                                  jitter=0.22, marker="o", log_scale=log, zorder=3, ax=ax)
             if show_sins:
                 t_sins = sins_ok & (_str(sins["trajectory"]) == traj)
                 if t_sins.any():
@@ -480,12 +502,19 @@ def plot_theory_vs_simulation(comparison: pd.DataFrame, *, predicted_label: str 
 # =============================================================================== output
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def _atomic_savefig(fig: Figure, path: Path, fmt: str, **kwargs) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".{fmt}", dir=path.parent)
     os.close(fd)
     try:
         fig.savefig(tmp, format=fmt, **kwargs)
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         try:
