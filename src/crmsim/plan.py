@@ -129,18 +129,19 @@ def _ballistic_flight_time(traj: str, earth: str) -> float:
     return build_truth(load_trajectory(traj), make_scheme("sins"), 100.0, None, earth).duration
 
 
-def estimated_samples(plan: pd.DataFrame) -> np.ndarray:
-    """IMU samples per run (ballistic flights from a cheap 100 Hz truth)."""
+@lru_cache(maxsize=256)
+def _default_duration(traj: str, earth: str) -> float:
     from .trajectory import load_trajectory
 
+    tr = load_trajectory(traj)
+    return tr.nominal_duration if tr.kind == "segments" else _ballistic_flight_time(traj, earth)
+
+
+def estimated_samples(plan: pd.DataFrame) -> np.ndarray:
+    """IMU samples per run (ballistic flights from a cheap 100 Hz truth)."""
     out = np.zeros(len(plan))
     for i, (traj, dur, rate, earth) in enumerate(zip(plan.trajectory, plan.duration_s, plan.rate_hz, plan.earth)):
-        if not math.isnan(dur):
-            out[i] = dur * rate
-            continue
-        tr = load_trajectory(traj)
-        d = tr.nominal_duration if tr.kind == "segments" else _ballistic_flight_time(traj, earth)
-        out[i] = d * rate
+        out[i] = (dur if not math.isnan(dur) else _default_duration(traj, earth)) * rate
     return out
 
 

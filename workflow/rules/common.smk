@@ -1,5 +1,4 @@
 # Configuration check and the named input functions every rule uses (no lambdas in rules).
-import os
 
 from snakemake.utils import validate
 
@@ -32,11 +31,17 @@ def study_chunks(study):
 
 
 def chunk_runs_files(wildcards):
-    return [f"results/{wildcards.study}/runs/{c}.parquet" for c in study_chunks(wildcards.study)]
+    return [
+        f"results/{wildcards.study}/runs/{c}.parquet"
+        for c in study_chunks(wildcards.study)
+    ]
 
 
 def chunk_timeseries_files(wildcards):
-    return [f"results/{wildcards.study}/timeseries/{c}.parquet" for c in study_chunks(wildcards.study)]
+    return [
+        f"results/{wildcards.study}/timeseries/{c}.parquet"
+        for c in study_chunks(wildcards.study)
+    ]
 
 
 def chunk_rows(wildcards):
@@ -67,7 +72,9 @@ def study_config(wildcards):
 
 def chunk_runtime_min(wildcards):
     rows = PLANS[wildcards.study]
-    n = float(_pipeline.plan.estimated_samples(rows[rows.chunk == wildcards.chunk]).sum())
+    n = float(
+        _pipeline.plan.estimated_samples(rows[rows.chunk == wildcards.chunk]).sum()
+    )
     # ~160 ns per run-sample measured locally (benchmarks/bench_batch.py); 3x margin, at least 5 min
     return max(5, int(3 * n * 160e-9 / 60) + 1)
 

@@ -4,12 +4,12 @@
 rule plan:
     output:
         "results/{study}/plan.parquet",
-    params:
-        study_config=study_config,
     log:
         "logs/{study}/plan.log",
     conda:
         "../envs/crmsim.yaml"
+    params:
+        study_config=study_config,
     script:
         "../scripts/plan.py"
 
@@ -33,20 +33,20 @@ rule simulate:
     output:
         runs="results/{study}/runs/{chunk}.parquet",
         timeseries="results/{study}/timeseries/{chunk}.parquet",
-    params:
-        rows=chunk_rows,
-        imu_models=chunk_imu_models,
-        options=run_options,
-    threads: 1
-    resources:
-        mem_mb=2000,
-        runtime=chunk_runtime_min,
     log:
         "logs/{study}/simulate/{chunk}.log",
     benchmark:
         "logs/benchmarks/{study}/simulate/{chunk}.tsv"
     conda:
         "../envs/crmsim.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=chunk_runtime_min,
+    params:
+        rows=chunk_rows,
+        imu_models=chunk_imu_models,
+        options=run_options,
     script:
         "../scripts/simulate.py"
 
@@ -59,13 +59,13 @@ rule aggregate:
         runs="results/{study}/runs.parquet",
         summary="results/{study}/summary.parquet",
         timeseries="results/{study}/timeseries.parquet",
-    resources:
-        mem_mb=4000,
     log:
         "logs/{study}/aggregate.log",
     benchmark:
         "logs/benchmarks/{study}/aggregate.tsv"
     conda:
         "../envs/crmsim.yaml"
+    resources:
+        mem_mb=4000,
     script:
         "../scripts/aggregate.py"
