@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 
-.PHONY: study test bench clean-venv
+.PHONY: study demo test bench clean-venv
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -12,8 +12,12 @@ $(VENV)/.installed: pyproject.toml
 	$(BIN)/python -m pip install -q -e ".[test,report]"
 	touch $@
 
-# The default study (see README): for now a demonstration of SRM vs CRM on the ballistic flight.
+# The default study (config/config.yaml) end to end: results/ and reports/ (profiles/default: 2 cores).
 study: $(VENV)/.installed
+	$(BIN)/snakemake --cores 2
+
+# A quick look: SRM vs CRM on the ballistic flight, one run each.
+demo: $(VENV)/.installed
 	$(BIN)/crmsim simulate --trajectory ballistic --scheme srm --omega-r1 60 --imu paper_table1
 	$(BIN)/crmsim simulate --trajectory ballistic --scheme crm --omega-r1 60 --k 2 --imu paper_table1
 
@@ -22,6 +26,7 @@ test: $(VENV)/.installed
 
 bench: $(VENV)/.installed
 	$(BIN)/python benchmarks/bench_single.py
+	$(BIN)/python benchmarks/bench_batch.py
 
 clean-venv:
 	rm -rf $(VENV)

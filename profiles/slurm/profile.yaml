@@ -12,8 +12,7 @@ default-resources:
   slurm_partition: ""    # set your partition
 set-resources:
   simulate:
-    mem_mb: 4000
-    runtime: 60
+    mem_mb: 4000          # runtime comes from the rule (scaled from each chunk's run-samples)
 # Bundle simulate jobs so that each cluster job holds minutes of work; numba's cache must sit on the
 # shared file system so that every node loads the compiled kernels instead of recompiling them.
 groups:

@@ -1,0 +1,182 @@
+"""The Snakemake workflow on config/test.yaml in temporary folders: outputs, reproducibility,
+resumption after an interrupt, a non-local executor, lint and config validation."""
+import hashlib
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
+TEST_CONFIG = REPO / "config" / "test.yaml"
+STUDIES = ["k_sweep", "same_k", "paper_schemes"]
+
+
+def smk(workdir, *args, config=TEST_CONFIG, check=True, **kw):
+    cmd = [SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--directory", str(workdir), "--configfile", str(config),
+           *args]
+    return subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, check=check, **kw)
+
+
+def outputs(workdir):
+    """Digest of every final data file (runs, summary, time series, plans)."""
+    out = {}
+    for s in STUDIES:
+        for name in ("plan.parquet", "runs.parquet", "summary.parquet", "timeseries.parquet"):
+            p = Path(workdir) / "results" / s / name
+            out[f"{s}/{name}"] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return out
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    wd = tmp_path_factory.mktemp("wf_ref")
+    smk(wd, "--cores", "2")
+    return wd
+
+
+def _plans():
+    from crmsim import config, pipeline
+    cfg = config.load_config(TEST_CONFIG)
+    return {s: pipeline.study_plan(cfg, s) for s in STUDIES}
+
+
+def test_outputs_complete_and_readable(reference):
+    plans = _plans()
+    for s in STUDIES:
+        d = reference / "results" / s
+        plan = pd.read_parquet(d / "plan.parquet")
+        assert len(plan) == len(plans[s])
+        chunks = sorted(plans[s].chunk.unique())
+        files = sorted(str(p.relative_to(d / "runs"))[:-len(".parquet")] for p in (d / "runs").rglob("*.parquet"))
+        assert files == chunks                               # one Parquet per chunk
+        runs = pd.read_parquet(d / "runs.parquet")
+        assert set(runs.run_id) == set(plan.run_id) and len(runs) == len(plan)   # no run lost
+        assert (runs.status.astype(str) == "ok").all()
+        summary = pd.read_parquet(d / "summary.parquet")
+        assert summary.n_runs.sum() == len(runs) and "ph_final_m_median" in summary
+        assert len(pd.read_parquet(d / "runs")) == len(runs)  # the chunk folder reads in one call
+        assert (reference / "logs" / s / "aggregate.log").exists()
+
+
+def test_rerun_is_byte_identical_and_nothing_to_do(reference, tmp_path):
+    r = smk(reference, "--cores", "2", "-n")
+    assert "Nothing to be done" in r.stdout + r.stderr
+    smk(tmp_path, "--cores", "1")
+    assert outputs(tmp_path) == outputs(reference)
+
+
+def test_interrupted_run_resumes_to_identical_results(reference, tmp_path):
+    cmd = [SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--directory", str(tmp_path), "--configfile",
+           str(TEST_CONFIG), "--cores", "1"]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.time() + 240
+    while time.time() < deadline:
+        done = list((tmp_path / "results").rglob("runs/**/*.parquet")) if (tmp_path / "results").exists() else []
+        if len(done) >= 2:
+            break
+        time.sleep(0.2)
+    assert proc.poll() is None, "workflow finished before it could be interrupted"
+    os.killpg(proc.pid, signal.SIGINT)
+    proc.wait(timeout=120)
+    n_done = len(list((tmp_path / "results").rglob("runs/**/*.parquet")))
+    total = sum(len(p.chunk.unique()) for p in _plans().values())
+    assert 2 <= n_done < total
+    # no partial Parquet survives: every chunk file that exists is complete and readable
+    for f in (tmp_path / "results").rglob("*.parquet"):
+        pd.read_parquet(f)
+    assert not [f for f in (tmp_path / "results").rglob("*") if f.name.endswith(".tmp")]
+    r = smk(tmp_path, "--cores", "2")
+    assert outputs(tmp_path) == outputs(reference)
+    # only the missing chunks were redone
+    assert f"simulate             {total - n_done}" in r.stderr or f"simulate  {total - n_done}" in " ".join(
+        r.stderr.split()) or _count_jobs(r.stderr, "simulate") == total - n_done
+
+
+def _count_jobs(log, rule):
+    for line in log.splitlines():
+        parts = line.split()
+        if len(parts) == 2 and parts[0] == rule and parts[1].isdigit():
+            return int(parts[1])
+    return -1
+
+
+def test_changed_draws_reruns_only_new_chunks(reference, tmp_path):
+    wd = tmp_path / "wd"
+    shutil.copytree(reference, wd, symlinks=True)
+    import yaml
+    cfg = yaml.safe_load(TEST_CONFIG.read_text())
+    cfg["studies"]["same_k"]["draws"] = 8
+    f = tmp_path / "more.yaml"
+    f.write_text(yaml.safe_dump(cfg))
+    r = smk(wd, "-n", config=f)
+    plans = _plans()
+    from crmsim import config, pipeline
+    new = pipeline.study_plan(config.load_config(f), "same_k")
+    expected = len(set(new.chunk) - set(plans["same_k"].chunk))
+    assert expected > 0 and _count_jobs(r.stdout + r.stderr, "simulate") == expected
+
+
+def test_cluster_generic_executor_runs_self_contained_jobs(reference, tmp_path):
+    pytest.importorskip("snakemake_executor_plugin_cluster_generic")
+    submit = tmp_path / "submit.sh"
+    submit.write_text('#!/usr/bin/env bash\n# stand-in for a batch system: run the job script detached\n'
+                      'nohup bash "$1" > "$1.out" 2>&1 &\necho $!\n')
+    submit.chmod(0o755)
+    wd = tmp_path / "wd"
+    wd.mkdir()
+    smk(wd, "--executor", "cluster-generic", "--cluster-generic-submit-cmd", str(submit), "--jobs", "2",
+        "--latency-wait", "30", "--workflow-profile", "none", "--scheduler", "greedy")
+    assert outputs(wd) == outputs(reference)
+
+
+def test_lint_snakefmt_and_slurm_profile_parse():
+    r = subprocess.run([SNAKEMAKE, "--lint"], cwd=REPO, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    fmt = shutil.which("snakefmt") or str(Path(sys.executable).with_name("snakefmt"))
+    r = subprocess.run([fmt, "--check", "Snakefile", "workflow/rules"], cwd=REPO, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    pytest.importorskip("snakemake_executor_plugin_slurm")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(REPO / ".numba_cache"))
+    r = subprocess.run([SNAKEMAKE, "--workflow-profile", "profiles/slurm", "-n", "--configfile", str(TEST_CONFIG)],
+                       cwd=REPO, capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+
+
+def test_default_config_plans_the_expected_jobs():
+    from crmsim import config, pipeline
+    cfg = config.load_config(REPO / "config" / "config.yaml")
+    n_chunks = sum(len(pipeline.study_plan(cfg, s).chunk.unique()) for s in cfg["studies"])
+    r = subprocess.run([SNAKEMAKE, "-n"], cwd=REPO, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
+    log = r.stdout + r.stderr
+    assert _count_jobs(log, "simulate") == n_chunks
+    assert _count_jobs(log, "aggregate") == len(cfg["studies"])
+    assert 20 <= n_chunks <= 500
+
+
+@pytest.mark.parametrize("edit,needle", [
+    (lambda c: c["studies"]["k_sweep"].update(trajectories=["moon"]), "moon"),
+    (lambda c: c["studies"]["k_sweep"]["schemes"][1].update(k=[]), "[]"),
+    (lambda c: c["studies"]["k_sweep"].update(draws=-3), "-3"),
+    (lambda c: c.update(rate_hz=0), "rate_hz"),
+    (lambda c: c["studies"]["k_sweep"].update(drawz=3), "drawz"),
+])
+def test_bad_config_stops_before_any_job(tmp_path, edit, needle):
+    import yaml
+    cfg = yaml.safe_load(TEST_CONFIG.read_text())
+    edit(cfg)
+    f = tmp_path / "bad.yaml"
+    f.write_text(yaml.safe_dump(cfg))
+    r = smk(tmp_path, "--cores", "1", config=f, check=False)
+    assert r.returncode != 0
+    msg = r.stdout + r.stderr
+    assert "validat" in msg.lower() and needle in msg
+    assert not (tmp_path / "results").exists()
