@@ -524,12 +524,29 @@ def _atomic_savefig(fig: Figure, path: Path, fmt: str, **kwargs) -> None:
         raise
 
 
+def freeze_layout(fig: Figure) -> Figure:
+    """Compute the figure's (constrained) layout once and keep it.
+
+    matplotlib's constrained layout moves axes by ~1e-6 points on every draw, so
+    successive saves of one figure would differ in their last digits.  After this
+    call the axes positions are fixed (set a layout engine again to re-enable it).
+    """
+    engine = fig.get_layout_engine()
+    if engine is not None and type(engine).__name__ != "PlaceHolderLayoutEngine":
+        fig.draw_without_rendering()
+        fig.set_layout_engine("none")
+    return fig
+
+
 def save_figure(fig: Figure, stem_path, dpi: int = 150) -> list[Path]:
     """Write ``<stem>.png`` (dpi) and ``<stem>.pdf``, reproducibly; returns the two paths.
 
-    Fixed svg.hashsalt and no creation date in the PDF, so saving the same figure
-    twice gives identical bytes.  Files are written atomically.
+    The layout is frozen first (:func:`freeze_layout`), svg.hashsalt is fixed and
+    the PDF carries no creation date, so saving the same figure twice, or the same
+    plot built again from the same data, gives identical bytes.  Files are written
+    atomically (temporary name + rename).
     """
+    freeze_layout(fig)
     stem = Path(stem_path)
     if stem.suffix.lower() in (".png", ".pdf", ".svg"):
         stem = stem.with_suffix("")
@@ -541,7 +558,8 @@ def save_figure(fig: Figure, stem_path, dpi: int = 150) -> list[Path]:
 
 
 def figure_svg(fig: Figure) -> str:
-    """The figure as a reproducible SVG string (for inline HTML reports)."""
+    """The figure as a reproducible SVG string (for inline HTML reports; layout frozen as in save_figure)."""
+    freeze_layout(fig)
     buf = io.BytesIO()
     with matplotlib.rc_context(_SAVE_RC):
         fig.savefig(buf, format="svg", metadata={"Date": None})
