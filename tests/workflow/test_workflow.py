@@ -95,9 +95,10 @@ def test_interrupted_run_resumes_to_identical_results(reference, tmp_path):
     assert not [f for f in (tmp_path / "results").rglob("*") if f.name.endswith(".tmp")]
     r = smk(tmp_path, "--cores", "2")
     assert outputs(tmp_path) == outputs(reference)
-    # only the missing chunks were redone
-    assert f"simulate             {total - n_done}" in r.stderr or f"simulate  {total - n_done}" in " ".join(
-        r.stderr.split()) or _count_jobs(r.stderr, "simulate") == total - n_done
+    # only the missing chunks were redone, plus at most the one job that was in flight when interrupted
+    # (its file may be complete, but snakemake had not recorded the job as finished: it reruns it)
+    redone = _count_jobs(r.stdout + r.stderr, "simulate")
+    assert total - n_done <= redone <= total - n_done + 1, (redone, total, n_done)
 
 
 def _count_jobs(log, rule):
@@ -108,20 +109,25 @@ def _count_jobs(log, rule):
     return -1
 
 
-def test_changed_draws_reruns_only_new_chunks(reference, tmp_path):
+def test_config_change_reruns_only_what_it_affects(reference, tmp_path):
+    """More draws in one study: only that study's changed or new chunks rerun (plus its plan/aggregate)."""
     wd = tmp_path / "wd"
     shutil.copytree(reference, wd, symlinks=True)
     import yaml
     cfg = yaml.safe_load(TEST_CONFIG.read_text())
-    cfg["studies"]["same_k"]["draws"] = 8
+    cfg["studies"]["same_k"]["draws"] = 25
     f = tmp_path / "more.yaml"
     f.write_text(yaml.safe_dump(cfg))
     r = smk(wd, "-n", config=f)
-    plans = _plans()
     from crmsim import config, pipeline
+    old = _plans()["same_k"]
     new = pipeline.study_plan(config.load_config(f), "same_k")
-    expected = len(set(new.chunk) - set(plans["same_k"].chunk))
-    assert expected > 0 and _count_jobs(r.stdout + r.stderr, "simulate") == expected
+    changed = [c for c in new.chunk.unique()
+               if set(new[new.chunk == c].run_id) != set(old[old.chunk == c].run_id)]
+    log = r.stdout + r.stderr
+    assert len(changed) > len(old.chunk.unique())            # grown chunks and new chunks
+    assert _count_jobs(log, "simulate") == len(changed)      # nothing of k_sweep or paper_schemes
+    assert _count_jobs(log, "aggregate") == 1
 
 
 def test_cluster_generic_executor_runs_self_contained_jobs(reference, tmp_path):

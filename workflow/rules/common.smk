@@ -1,5 +1,7 @@
 # Configuration check and the named input functions every rule uses (no lambdas in rules).
 
+import json
+
 from snakemake.utils import validate
 
 validate(config, "../schemas/config.schema.yaml")
@@ -48,14 +50,19 @@ def chunk_rows(wildcards):
     return _pipeline.chunk_rows(PLANS[wildcards.study], wildcards.chunk)
 
 
+def _canonical(value):
+    """Params as canonical JSON text: key order in a YAML file must not trigger reruns."""
+    return json.dumps(value, sort_keys=True)
+
+
 def chunk_imu_models(wildcards):
     rows = PLANS[wildcards.study]
     used = sorted(set(rows[rows.chunk == wildcards.chunk].imu_model))
-    return {m: CONFIG["imu_models"][m] for m in used}
+    return _canonical({m: CONFIG["imu_models"][m] for m in used})
 
 
 def run_options(wildcards):
-    return _batch.run_options(CONFIG)
+    return _canonical(_batch.run_options(CONFIG))
 
 
 def study_config(wildcards):
@@ -63,11 +70,13 @@ def study_config(wildcards):
     st = CONFIG["studies"][wildcards.study]
     keys = ("seed", "rate_hz", "earth", "spin", "chunk")
     models = st.get("imu_models", list(CONFIG["imu_models"])[:1])
-    return {
-        **{k: CONFIG.get(k) for k in keys},
-        "imu_models": {m: CONFIG["imu_models"][m] for m in models},
-        "studies": {wildcards.study: st},
-    }
+    return _canonical(
+        {
+            **{k: CONFIG.get(k) for k in keys},
+            "imu_models": {m: CONFIG["imu_models"][m] for m in models},
+            "studies": {wildcards.study: st},
+        }
+    )
 
 
 def chunk_runtime_min(wildcards):

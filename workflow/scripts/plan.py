@@ -1,7 +1,9 @@
 """Snakemake adapter: write a study's chunked run table."""
+import json
+
 from crmsim import pipeline
 
 with open(snakemake.log[0], "w") as log:
     study = snakemake.wildcards.study
-    pipeline.write_study_plan(snakemake.params.study_config, study, snakemake.output[0])
+    pipeline.write_study_plan(json.loads(snakemake.params.study_config), study, snakemake.output[0])
     print(f"plan for {study} written to {snakemake.output[0]}", file=log)

@@ -1,4 +1,5 @@
 """Snakemake adapter: simulate one chunk (its rows come as params, so the job needs nothing else)."""
+import json
 import time
 
 import numba
@@ -8,6 +9,7 @@ from crmsim import pipeline
 numba.set_num_threads(snakemake.threads)    # snakemake sets OMP/BLAS threads, not numba's
 with open(snakemake.log[0], "w") as log:
     t0 = time.perf_counter()
-    n = pipeline.run_chunk(snakemake.params.rows, snakemake.params.imu_models, snakemake.params.options,
+    n = pipeline.run_chunk(snakemake.params.rows, json.loads(snakemake.params.imu_models),
+                           json.loads(snakemake.params.options),
                            snakemake.output.runs, snakemake.output.timeseries, threads=snakemake.threads)
     print(f"{n} runs of {snakemake.wildcards.chunk} in {time.perf_counter() - t0:.2f} s", file=log)
