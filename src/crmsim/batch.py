@@ -25,7 +25,8 @@ from .kernels import ins as kins
 from .kernels.batch import navigate_many
 from .platform import make_scheme
 from .plan import SETTING_COLUMNS, sort_plan
-from .run import DEFAULT_DIVERGENCE_M, DEFAULT_ERROR_RATE_HZ, STATUS_NAMES, build_truth, error_every, error_params
+from .run import (DEFAULT_DIVERGENCE_M, DEFAULT_ERROR_RATE_HZ, STATUS_NAMES, build_truth, encoder_model, encoder_seed,
+                  error_every, error_params)
 from .trajectory import load_trajectory
 
 DEFAULT_TIMESERIES_RATE_HZ = 10.0
@@ -85,6 +86,7 @@ def run(table: pd.DataFrame, options: BatchOptions, progress=None):
         ba = np.stack([d.accel_bias for d in draws])
         ep = np.stack([error_params(d, truth.h) for d in draws])
         rng = np.stack([d.noise_seed.copy() for d in draws])
+        enc_rng = np.stack([encoder_seed(d) for d in draws])
         ts_mask = rows.timeseries.to_numpy(bool)
         ts_slot = np.full(D, -1, dtype=np.int64)
         ts_slot[ts_mask] = np.arange(int(ts_mask.sum()))
@@ -99,7 +101,8 @@ def run(table: pd.DataFrame, options: BatchOptions, progress=None):
         t_stop = np.zeros(D)
         n_ts = np.zeros(D, dtype=np.int64)
         navigate_many(truth.dth, truth.dv, truth.att, truth.vel, truth.pos, truth.enc, truth.enc, truth.h,
-                      earth.model_flag(truth.earth), Mg, bg, Ma, ba, ep, rng, float(options.divergence_bound_m),
+                      earth.model_flag(truth.earth), Mg, bg, Ma, ba, ep, rng, encoder_model(truth.scheme), enc_rng,
+                      float(options.divergence_bound_m),
                       error_every(truth.rate_hz, options.error_rate_hz), ts_every, ts_slot, ts_t, ts_e, stats,
                       status, t_stop, n_ts)
         res = rows.copy()

@@ -238,6 +238,7 @@ def load_imu_spec(name_or_path) -> ImuSpec:
 #: spawn-key tags so constants and noise come from independent streams of one draw
 _TAG_CONSTANTS = 0
 _TAG_NOISE = 1
+_TAG_ENCODER = 2
 
 
 def draw_seed_sequence(study_seed: int, draw: int, tag: int) -> np.random.SeedSequence:
@@ -249,6 +250,11 @@ def draw_seed_sequence(study_seed: int, draw: int, tag: int) -> np.random.SeedSe
 def noise_seed(study_seed: int, draw: int) -> np.ndarray:
     """Four uint64 words seeding the kernel's per-draw noise generator."""
     return draw_seed_sequence(study_seed, draw, _TAG_NOISE).generate_state(4, np.uint64)
+
+
+def encoder_noise_seed(study_seed: int, draw: int) -> np.ndarray:
+    """Four uint64 words seeding the per-draw encoder-noise generator."""
+    return draw_seed_sequence(study_seed, draw, _TAG_ENCODER).generate_state(4, np.uint64)
 
 
 @dataclass(frozen=True)
@@ -269,6 +275,7 @@ class ImuDraw:
     gyro_bias_corr_time: float
     accel_bias_corr_time: float
     noise_seed: np.ndarray
+    seed_study: int = 0
 
     def gyro_matrix(self) -> np.ndarray:
         """M_g = I + diag(scale factor) + N (reading = M_g @ true + bias)."""
@@ -324,4 +331,5 @@ def draw_imu(spec: ImuSpec, study_seed: int, draw: int) -> ImuDraw:
         gyro_bias_instability=spec.gyro.bias_instability, accel_bias_instability=spec.accel.bias_instability,
         gyro_bias_corr_time=spec.gyro.bias_corr_time, accel_bias_corr_time=spec.accel.bias_corr_time,
         noise_seed=noise_seed(study_seed, draw),
+        seed_study=int(study_seed),
     )

@@ -129,10 +129,25 @@ def build_truth(trajectory: Trajectory, scheme: Scheme, rate_hz: float = DEFAULT
     enc = np.zeros((n + 1, 2))
     dth = np.zeros((n, 3))
     dv = np.zeros((n, 3))
+    prog_a, prog_b, switches = scheme.programs(n * h)
+    if switches.size:
+        bnd = np.unique(np.concatenate([bnd, switches]))
     ktruth.generate_truth(kind, seg_t0, v0, acc, att0, rate, bnd, bp, pos0, h, n, model,
-                          scheme.omega_r1, scheme.omega_r2, scheme.alpha0, scheme.beta0, scheme.decoupled,
+                          *prog_a, scheme.motor_a.ripple, *prog_b, scheme.motor_b.ripple, scheme.decoupled,
                           att, vel, pos, enc, dth, dv)
     return Truth(tr, scheme, rate_hz, earth_model, att, vel, pos, enc, dth, dv, flight_time)
+
+
+def encoder_model(scheme: Scheme) -> np.ndarray:
+    """Kernel encoder vector: quantum A, B (rad; 0 = none), noise sigma A, B (rad)."""
+    return np.array([scheme.encoder_a.quantum, scheme.encoder_b.quantum, scheme.encoder_a.noise,
+                     scheme.encoder_b.noise])
+
+
+def encoder_seed(draw: ImuDraw) -> np.ndarray:
+    """The encoder-noise stream of a draw (separate from the IMU noise stream)."""
+    from .imu import encoder_noise_seed
+    return encoder_noise_seed(draw.seed_study, draw.draw)
 
 
 def error_params(d: ImuDraw, h: float) -> np.ndarray:
@@ -190,7 +205,7 @@ def navigate_draw(truth: Truth, draw: ImuDraw, timeseries_rate_hz: float | None 
     status, t_stop, n_ts = kins.navigate(
         truth.dth, truth.dv, truth.att, truth.vel, truth.pos, truth.enc, enc_nav, h,
         earth.model_flag(truth.earth), draw.gyro_matrix(), draw.gyro_bias, draw.accel_matrix(), draw.accel_bias,
-        ep, rng_state, float(divergence_bound_m), error_every(truth.rate_hz, error_rate_hz), ts_every,
+        ep, rng_state, encoder_model(truth.scheme), encoder_seed(draw), float(divergence_bound_m), error_every(truth.rate_hz, error_rate_hz), ts_every,
         ts_t, ts_e, stats)
     ts = None
     if ts_every:

@@ -103,3 +103,13 @@ def ug_rthz(x):
 
 def to_ug_rthz(x):
     return x / (1e-6 * G0)
+
+
+def arcsec(x):
+    """arc seconds -> rad"""
+    return x * ARCMIN / 60.0
+
+
+def dps2(x):
+    """deg/s^2 -> rad/s^2"""
+    return x * DEG

@@ -13,7 +13,8 @@ from .ins import NQ, navigate
 
 @njit(parallel=True)
 def navigate_many(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep, rng_states,
-                  div_bound_m, err_every, ts_every, ts_slot, ts_t, ts_e, stats, status, t_stop, n_ts):
+                  enc_model, enc_rngs, div_bound_m, err_every, ts_every, ts_slot, ts_t, ts_e, stats, status,
+                  t_stop, n_ts):
     """Navigate D draws (leading axis of Mg, bg, Ma, ba, ep, rng_states, stats, ...).
 
     ts_slot[d] >= 0 selects the time-series buffers ts_t[slot], ts_e[slot] for draw d.
@@ -25,11 +26,13 @@ def navigate_many(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
         slot = ts_slot[d]
         if slot >= 0:
             st, ts_end, nts = navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg[d], bg[d], Ma[d], ba[d],
-                                       ep[d], rng_states[d], div_bound_m, err_every, ts_every, ts_t[slot],
+                                       ep[d], rng_states[d], enc_model, enc_rngs[d], div_bound_m, err_every,
+                                       ts_every, ts_t[slot],
                                        ts_e[slot], stats[d])
         else:
             st, ts_end, nts = navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg[d], bg[d], Ma[d], ba[d],
-                                       ep[d], rng_states[d], div_bound_m, err_every, 0, dummy_t, dummy_e, stats[d])
+                                       ep[d], rng_states[d], enc_model, enc_rngs[d], div_bound_m, err_every, 0,
+                                       dummy_t, dummy_e, stats[d])
         status[d] = st
         t_stop[d] = ts_end
         n_ts[d] = nts

@@ -23,7 +23,7 @@ import numpy as np
 
 from .._jit import njit
 from .geo import nav_terms, radii, radii_sc
-from .rng import fill_normals
+from .rng import fill_normals, normal
 from .rotation import (dcm_to_euler, dcm_to_rotvec, euler_to_dcm, mat_mul, mat_mul_nt,
                        mat_vec, orthonormalize, platform_dcm, rot_small, rotvec_to_dcm, wrap_pi)
 
@@ -140,12 +140,15 @@ def measure_increments(dth, dv, h, Mg, bg, Ma, ba, ep, rng_state, out_dth, out_d
 
 @njit
 def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep, rng_state,
-             div_bound_m, err_every, ts_every, ts_t, ts_e, stats):
+             enc_model, enc_rng, div_bound_m, err_every, ts_every, ts_t, ts_e, stats):
     """Navigate one run from the ideal increments, corrupting them with the run's IMU errors.
 
     dth, dv : (n, 3) ideal increments in S2 (rad, m/s), interval k = [t_k, t_k+1]
     att, vel, pos, enc : (n+1, .) truth at the samples (see kernels.truth)
-    enc_nav : (n+1, 2) encoder angles the navigation computer reads (rad)
+    enc_nav : (n+1, 2) true platform angles the encoders read (rad)
+    enc_model : (4,) encoder quantum A, B (rad, 0 = none) and white noise sigma A, B (rad);
+        the navigation computer's projectile attitude uses the measured angles
+    enc_rng : uint64[4] encoder-noise state (a stream of its own: IMU noise is unchanged by it)
     Mg, Ma : 3x3 sensor matrices I + diag(SF) + N;  bg, ba : constant biases (rad/s, m/s^2)
     ep : error parameters (EP_* layout);  rng_state : uint64[4] noise state (advanced)
     div_bound_m : position error (m) beyond which the run is declared diverged
@@ -194,6 +197,7 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
     a_drive = asig * math.sqrt(max(0.0, 1.0 - aphi * aphi))
     has_white = sig_gw > 0.0 or sig_aw > 0.0
     has_gm = gsig > 0.0 or asig > 0.0
+    has_enc = enc_model[0] > 0.0 or enc_model[1] > 0.0 or enc_model[2] > 0.0 or enc_model[3] > 0.0
     if has_gm:
         init_gauss_markov(rng_state, z, gsig, asig, gm_g, gm_a)
     for i in range(NQ):
@@ -323,7 +327,19 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
             continue
         n_err += 1
         euler_to_dcm(att[k, 0], att[k, 1], att[k, 2], Cbn_true)
-        platform_dcm(enc_nav[k, 0], enc_nav[k, 1], Csb)
+        if has_enc:
+            a_m = enc_nav[k, 0]
+            b_m = enc_nav[k, 1]
+            if enc_model[2] > 0.0 or enc_model[3] > 0.0:
+                a_m += enc_model[2] * normal(enc_rng)
+                b_m += enc_model[3] * normal(enc_rng)
+            if enc_model[0] > 0.0:
+                a_m = enc_model[0] * math.floor(a_m / enc_model[0] + 0.5)
+            if enc_model[1] > 0.0:
+                b_m = enc_model[1] * math.floor(b_m / enc_model[1] + 0.5)
+            platform_dcm(a_m, b_m, Csb)
+        else:
+            platform_dcm(enc_nav[k, 0], enc_nav[k, 1], Csb)
         mat_mul_nt(C, Csb, Cbn_nav)
         run_errors(Cbn_true, Cbn_nav, att[k], vel[k], pos[k], V, P, e, E, eul)
         for i in range(NQ):

@@ -270,70 +270,55 @@ def _velocity_attitude(t, V, Vdot, bp, euler, erate):
     erate[1] = p0 - c * t
 
 
-@njit
-def _sensor_at(t, euler, erate, V, Vdot, lat, hh, model, omega_r1, omega_r2, alpha0, beta0, gamma0, decoupled):
-    """Inertial rate and specific force in S2 at one instant: (wx, wy, wz, fx, fy, fz) in rad/s, m/s^2.
+# Platform angle programs: per platform, segments of constant angular acceleration
+#   angle(t) = th0_i + w0_i tau + acc_i tau^2 / 2,  tau = t - t0_i,  t0_i <= t < t0_{i+1}
+# plus an optional motor rate ripple amp * sin(omega t + phase) (rip = [amp, omega, phase]).
+# A constant-rate scheme is one segment with acc = 0 and no ripple.
 
-    Written with scalars only: this runs three times per IMU sample.
-    """
-    th, ga, ps = euler[0], euler[1], euler[2]
-    dth, dga, dps = erate[0], erate[1], erate[2]
-    ct, st = math.cos(th), math.sin(th)
-    cg, sg = math.cos(ga), math.sin(ga)
-    cp, sp = math.cos(ps), math.sin(ps)
-    # C_b^n = Rz(psi) Rx(theta) Ry(gamma)
-    c00 = cp * cg - sp * st * sg
-    c01 = -sp * ct
-    c02 = cp * sg + sp * st * cg
-    c10 = sp * cg + cp * st * sg
-    c11 = cp * ct
-    c12 = sp * sg - cp * st * cg
-    c20 = -ct * sg
-    c21 = st
-    c22 = ct * cg
-    ie0, ie1, ie2, en0, en1, en2 = rates_tuple(lat, hh, V[0], V[1], model)
-    # omega_ib^b = omega_nb^b (Euler rates) + C_n^b (w_ie + w_en)
-    i0, i1, i2 = ie0 + en0, ie1 + en1, ie2 + en2
-    wbx = cg * dth - sg * ct * dps + c00 * i0 + c10 * i1 + c20 * i2
-    wby = dga + st * dps + c01 * i0 + c11 * i1 + c21 * i2
-    wbz = sg * dth + cg * ct * dps + c02 * i0 + c12 * i1 + c22 * i2
-    # f^n = dV/dt + (2 w_ie + w_en) x V - g^n,  g^n = (0, 0, -g)
-    wx = 2.0 * ie0 + en0
-    wy = 2.0 * ie1 + en1
-    wz = 2.0 * ie2 + en2
-    fnx = Vdot[0] + (wy * V[2] - wz * V[1])
-    fny = Vdot[1] + (wz * V[0] - wx * V[2])
-    fnz = Vdot[2] + (wx * V[1] - wy * V[0]) + gravity(lat, hh, model)
-    fbx = c00 * fnx + c10 * fny + c20 * fnz
-    fby = c01 * fnx + c11 * fny + c21 * fnz
-    fbz = c02 * fnx + c12 * fny + c22 * fnz
-    if decoupled:
-        alpha = alpha0 + omega_r1 * t - (ga - gamma0)
-        dalpha = omega_r1 - dga
-    else:
-        alpha = alpha0 + omega_r1 * t
-        dalpha = omega_r1
-    beta = beta0 + omega_r2 * t
-    ca, sa = math.cos(alpha), math.sin(alpha)
-    cb, sb = math.cos(beta), math.sin(beta)
-    # x^S2 = (C_S2^b)^T x^b with C_S2^b = Ry(alpha) Rx(beta)
-    wsx = ca * wbx - sa * wbz + omega_r2
-    wsy = sa * sb * wbx + cb * wby + ca * sb * wbz + dalpha * cb
-    wsz = sa * cb * wbx - sb * wby + ca * cb * wbz - dalpha * sb
-    fsx = ca * fbx - sa * fbz
-    fsy = sa * sb * fbx + cb * fby + ca * sb * fbz
-    fsz = sa * cb * fbx - sb * fby + ca * cb * fbz
-    return wsx, wsy, wsz, fsx, fsy, fsz
+
+@njit(inline="always")
+def _prog_index(p_t0, t):
+    i = np.searchsorted(p_t0, t, side="right") - 1
+    if i < 0:
+        i = 0
+    return i
+
+
+@njit(inline="always")
+def prog_angle(p_t0, p_th0, p_w0, p_acc, rip, t):
+    """(angle, rate) of a platform program at time t (rad, rad/s)."""
+    i = _prog_index(p_t0, t)
+    tau = t - p_t0[i]
+    ang = p_th0[i] + p_w0[i] * tau + 0.5 * p_acc[i] * tau * tau
+    rate = p_w0[i] + p_acc[i] * tau
+    if rip[0] != 0.0:
+        ang += rip[0] / rip[1] * (math.cos(rip[2]) - math.cos(rip[1] * t + rip[2]))
+        rate += rip[0] * math.sin(rip[1] * t + rip[2])
+    return ang, rate
+
+
+@njit(inline="always")
+def prog_step(p_t0, p_w0, p_acc, rip, i, t_mid, delta):
+    """(angle change from t_mid to t_mid + delta, rate at t_mid + delta) inside program segment i."""
+    tau = t_mid - p_t0[i]
+    w_mid = p_w0[i] + p_acc[i] * tau
+    dang = w_mid * delta + 0.5 * p_acc[i] * delta * delta
+    rate = w_mid + p_acc[i] * delta
+    if rip[0] != 0.0:
+        t = t_mid + delta
+        dang += rip[0] / rip[1] * (math.cos(rip[1] * t_mid + rip[2]) - math.cos(rip[1] * t + rip[2]))
+        rate += rip[0] * math.sin(rip[1] * t + rip[2])
+    return dang, rate
 
 
 @njit(inline="always")
 def _sensor_trig(ct, st, cg, sg, cp, sp, dth, dga, dps, vE, vN, vU, aE, aN, aU,
-                 g, ie0, ie1, ie2, en0, en1, en2, ca, sa, cb, sb, dalpha, omega_r2):
+                 g, ie0, ie1, ie2, en0, en1, en2, ca, sa, cb, sb, dalpha, dbeta):
     """Inertial rate and specific force in S2 from the trig of the attitude and platform angles.
 
     (theta, gamma, psi) attitude of C_b^n with rates (dth, dga, dps); V, dV/dt (ENU);
     g and the Earth/transport rates at that instant; (alpha, beta) platform angles with
-    d(alpha)/dt = dalpha and d(beta)/dt = omega_r2.  Returns (wx, wy, wz, fx, fy, fz) in S2.
+    d(alpha)/dt = dalpha and d(beta)/dt = dbeta.  Returns (wx, wy, wz, fx, fy, fz) in S2.
     """
     # C_b^n = Rz(psi) Rx(theta) Ry(gamma)
     c00 = cp * cg - sp * st * sg
@@ -361,7 +346,7 @@ def _sensor_trig(ct, st, cg, sg, cp, sp, dth, dga, dps, vE, vN, vU, aE, aN, aU,
     fby = c01 * fnx + c11 * fny + c21 * fnz
     fbz = c02 * fnx + c12 * fny + c22 * fnz
     # x^S2 = (C_S2^b)^T x^b with C_S2^b = Ry(alpha) Rx(beta); plus omega_bS2^S2
-    wsx = ca * wbx - sa * wbz + omega_r2
+    wsx = ca * wbx - sa * wbz + dbeta
     wsy = sa * sb * wbx + cb * wby + ca * sb * wbz + dalpha * cb
     wsz = sa * cb * wbx - sb * wby + ca * cb * wbz - dalpha * sb
     fsx = ca * fbx - sa * fbz
@@ -372,8 +357,14 @@ def _sensor_trig(ct, st, cg, sg, cp, sp, dth, dga, dps, vE, vN, vU, aE, aN, aU,
 
 @njit
 def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos0, h, n, model,
-                   omega_r1, omega_r2, alpha0, beta0, decoupled, att, vel, pos, enc, dth, dv):
+                   pa_t0, pa_th0, pa_w0, pa_acc, rip_a, pb_t0, pb_th0, pb_w0, pb_acc, rip_b, decoupled,
+                   att, vel, pos, enc, dth, dv):
     """Fill the truth arrays for n sample intervals (n+1 samples).
+
+    pa_*, pb_*: the angle programs of platforms A and B (see prog_angle); in
+    decoupled mode motor A adds the cancellation of the body roll to program A.
+    ``bnd`` holds every interior time where the trajectory or a program changes
+    segment, so that each quadrature piece is smooth.
 
     For KIND_BALLISTIC, ``vel`` and ``pos`` must already hold the RK4 flight
     (see ballistic_integrate); for KIND_SEGMENTS they are computed here.
@@ -409,11 +400,13 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
         for i in range(3):
             acc[k, i] = Vd[i]
         att[k, :] = euler
+        al_p, _ = prog_angle(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, t)
+        be_p, _ = prog_angle(pb_t0, pb_th0, pb_w0, pb_acc, rip_b, t)
         if decoupled:
-            enc[k, 0] = alpha0 + omega_r1 * t - (euler[1] - gamma0)
+            enc[k, 0] = al_p - (euler[1] - gamma0)
         else:
-            enc[k, 0] = alpha0 + omega_r1 * t
-        enc[k, 1] = beta0 + omega_r2 * t
+            enc[k, 0] = al_p
+        enc[k, 1] = be_p
         slow[k, 0] = gravity(pos[k, 0], pos[k, 2], model)
         (slow[k, 1], slow[k, 2], slow[k, 3], slow[k, 4], slow[k, 5],
          slow[k, 6]) = rates_tuple(pos[k, 0], pos[k, 2], vel[k, 0], vel[k, 1], model)
@@ -438,12 +431,14 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
         j = ib
         while True:
             t1 = tb
-            if kind == KIND_SEGMENTS and j < nb and bnd[j] < tb:
+            if j < nb and bnd[j] < tb:
                 t1 = bnd[j]
             half = 0.5 * (t1 - t0)
             mid = 0.5 * (t1 + t0)
             if half > 0.0:
                 d = half * gl_d
+                ia = _prog_index(pa_t0, mid)
+                ib_ = _prog_index(pb_t0, mid)
                 if kind == KIND_SEGMENTS:
                     i = _segment_index(seg_t0, mid)
                     tau = mid - seg_t0[i]
@@ -461,11 +456,12 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
                     ga_m = bp[BP_GAMMA0] + bp[BP_SPIN0] * mid - 0.5 * spin_decay * mid * mid
                     ga_rate_m = bp[BP_SPIN0] - spin_decay * mid
                     cg_m, sg_m = math.cos(ga_m), math.sin(ga_m)
+                al_p, _ = prog_angle(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, mid)
+                be_m, _ = prog_angle(pb_t0, pb_th0, pb_w0, pb_acc, rip_b, mid)
                 if decoupled:
-                    al_m = alpha0 + omega_r1 * mid - (ga_m - gamma0)
+                    al_m = al_p - (ga_m - gamma0)
                 else:
-                    al_m = alpha0 + omega_r1 * mid
-                be_m = beta0 + omega_r2 * mid
+                    al_m = al_p
                 ca_m, sa_m = math.cos(al_m), math.sin(al_m)
                 cb_m, sb_m = math.cos(be_m), math.sin(be_m)
                 for q in range(3):
@@ -481,14 +477,16 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
                         dgam = ga_rate_m * delta - 0.5 * spin_decay * delta * delta
                         dga_node = ga_rate_m - spin_decay * delta
                     cg, sg = _rot_small(cg_m, sg_m, dgam)
+                    dal_p, dalpha_p = prog_step(pa_t0, pa_w0, pa_acc, rip_a, ia, mid, delta)
+                    dbe, dbeta = prog_step(pb_t0, pb_w0, pb_acc, rip_b, ib_, mid, delta)
                     if decoupled:
-                        dal = omega_r1 * delta - dgam
-                        dalpha = omega_r1 - dga_node
+                        dal = dal_p - dgam
+                        dalpha = dalpha_p - dga_node
                     else:
-                        dal = omega_r1 * delta
-                        dalpha = omega_r1
+                        dal = dal_p
+                        dalpha = dalpha_p
                     ca, sa = _rot_small(ca_m, sa_m, dal)
-                    cb, sb = _rot_small(cb_m, sb_m, omega_r2 * delta)
+                    cb, sb = _rot_small(cb_m, sb_m, dbe)
                     # slowly varying terms, linear in s between the samples
                     gq = slow[k, 0] + s * (slow[k + 1, 0] - slow[k, 0])
                     ie0 = slow[k, 1] + s * (slow[k + 1, 1] - slow[k, 1])
@@ -532,7 +530,7 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
                         dps_n = (vE * aN - vN * aE) / vh2
                     wsx, wsy, wsz, fsx, fsy, fsz = _sensor_trig(
                         ct, st, cg, sg, cp, sp, dth_n, dga_node, dps_n, vE, vN, vU, aE, aN, aU,
-                        gq, ie0, ie1, ie2, en0, en1, en2, ca, sa, cb, sb, dalpha, omega_r2)
+                        gq, ie0, ie1, ie2, en0, en1, en2, ca, sa, cb, sb, dalpha, dbeta)
                     w = half * _GL_W[q]
                     sth0 += w * wsx
                     sth1 += w * wsy
