@@ -150,7 +150,8 @@ class Scheme:
 def _build_programs(rates, accel, duration, alpha0, beta0, offset_a, offset_b):
     """Cycle through (dwell, rate A, rate B) until ``duration``; ramps of ``accel`` between rates.
 
-    A ramp starts at the end of a dwell and takes |delta rate A| / accel (B ramps over the same time);
+    A ramp starts at the end of a dwell and takes max(|delta rate A|, |delta rate B|) / accel, both
+    platforms ramping over that same time (so neither exceeds ``accel`` and K holds through a reversal);
     with accel = 0 the rates step.  Motor rate offsets are added to every segment.
     """
     t = 0.0
