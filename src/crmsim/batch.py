@@ -43,17 +43,26 @@ class BatchOptions:
 
 
 def _spec_for(models: dict, name: str):
-    m = models[name]
-    spec = load_imu_spec(m["spec"])
-    if "distribution" in m and m["distribution"] != spec.distribution:
-        from dataclasses import replace
-        spec = replace(spec, distribution=m["distribution"])
-    return spec
+    from .imu import resolve_model
+
+    return resolve_model(models[name])
+
+
+def scheme_of(row) -> "Scheme":
+    """The rotation scheme of a plan row (rates in deg/s plus the JSON scheme options)."""
+    import json
+
+    opts = json.loads(getattr(row, "scheme_options", "{}") or "{}")
+    kind = row.scheme
+    if kind == "custom":
+        return make_scheme(kind, spin_mode=row.spin, **opts)
+    return make_scheme(kind, None if kind == "sins" else row.omega_r1_dps,
+                       omega_r2_dps=row.omega_r2_dps if kind in ("crm", "crm_reversing") else None,
+                       spin_mode=row.spin, **opts)
 
 
 def _setting_truth(row):
-    sch = make_scheme(row.scheme, None if row.scheme == "sins" else row.omega_r1_dps,
-                      omega_r2_dps=row.omega_r2_dps if row.scheme == "crm" else None, spin_mode=row.spin)
+    sch = scheme_of(row)
     dur = None if math.isnan(row.duration_s) else row.duration_s
     return build_truth(load_trajectory(row.trajectory), sch, row.rate_hz, dur, row.earth)
 

@@ -38,8 +38,12 @@ from .errors import ConfigError
 _TOP_KEYS = {"seed", "rate_hz", "earth", "spin", "imu_models", "studies", "divergence_bound_m", "error_rate_hz",
              "timeseries_rate_hz", "chunk", "report"}
 _STUDY_KEYS = {"trajectories", "duration_s", "imu_models", "draws", "schemes", "timeseries", "description",
-               "rate_hz", "earth", "spin"}
-_SCHEME_KEYS = {"scheme", "omega_r1_dps", "k", "pairs_dps", "omega_r2_dps"}
+               "rate_hz", "earth", "spin", "budget"}
+_SCHEME_KEYS = {"scheme", "omega_r1_dps", "k", "pairs_dps", "omega_r2_dps", "reverse_every", "reverse_platforms",
+                "accel_dps2", "custom", "motor", "encoder", "label"}
+#: keys of a scheme entry passed on to crmsim.platform.make_scheme (beyond the rates)
+SCHEME_OPTION_KEYS = ("reverse_every", "reverse_platforms", "accel_dps2", "custom", "motor", "encoder")
+SCHEME_KINDS = ("sins", "srm", "crm", "srm_reversing", "crm_reversing", "custom")
 
 
 def parse_k(value, field="k") -> float:
@@ -101,8 +105,8 @@ def validate_config(raw) -> dict:
     if not isinstance(models, dict) or not models:
         raise ConfigError("imu_models", models, "a non-empty mapping name -> {spec, distribution}")
     for name, m in models.items():
-        if not isinstance(m, dict) or "spec" not in m or set(m) - {"spec", "distribution"}:
-            raise ConfigError(f"imu_models.{name}", m, "{spec: NAME|PATH, distribution: fixed|normal}")
+        if not isinstance(m, dict) or "spec" not in m or set(m) - {"spec", "distribution", "terms"}:
+            raise ConfigError(f"imu_models.{name}", m, "{spec: NAME|PATH, distribution: fixed|normal, terms: [...]}")
         if m.get("distribution", "fixed") not in ("fixed", "normal"):
             raise ConfigError(f"imu_models.{name}.distribution", m.get("distribution"), "fixed | normal")
     studies = cfg.get("studies")
@@ -134,9 +138,9 @@ def validate_config(raw) -> dict:
             if bad:
                 k = sorted(bad)[0]
                 raise ConfigError(f"{sw}.{k}", sc[k], "one of the keys " + ", ".join(sorted(_SCHEME_KEYS)))
-            if sc["scheme"] not in ("sins", "srm", "crm"):
-                raise ConfigError(f"{sw}.scheme", sc["scheme"], "sins | srm | crm")
-            if sc["scheme"] == "crm" and "pairs_dps" not in sc:
+            if sc["scheme"] not in SCHEME_KINDS:
+                raise ConfigError(f"{sw}.scheme", sc["scheme"], " | ".join(SCHEME_KINDS))
+            if sc["scheme"] in ("crm", "crm_reversing") and "pairs_dps" not in sc:
                 if "k" not in sc and "omega_r2_dps" not in sc:
                     raise ConfigError(f"{sw}.k", None, "a non-empty list of K (or pairs_dps / omega_r2_dps)")
                 if "k" in sc:

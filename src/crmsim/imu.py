@@ -333,3 +333,15 @@ def draw_imu(spec: ImuSpec, study_seed: int, draw: int) -> ImuDraw:
         noise_seed=noise_seed(study_seed, draw),
         seed_study=int(study_seed),
     )
+
+
+def resolve_model(model: dict) -> ImuSpec:
+    """The ImuSpec of a config IMU model {spec, distribution?, terms?}."""
+    spec = load_imu_spec(model["spec"])
+    if "distribution" in model:
+        if model["distribution"] not in DISTRIBUTIONS:
+            raise ConfigError("distribution", model["distribution"], " | ".join(DISTRIBUTIONS))
+        spec = replace(spec, distribution=model["distribution"])
+    if model.get("terms"):
+        spec = spec.only(*model["terms"])
+    return spec

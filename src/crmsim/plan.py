@@ -24,15 +24,18 @@ from .errors import ConfigError
 from .imu import load_imu_spec
 
 PLAN_COLUMNS = ["study", "trajectory", "scheme", "K", "omega_r1_dps", "omega_r2_dps", "imu_model", "draw",
-                "seed", "run_id", "earth", "rate_hz", "duration_s", "spin", "timeseries"]
-SETTING_COLUMNS = ["trajectory", "scheme", "omega_r1_dps", "omega_r2_dps", "earth", "rate_hz", "duration_s", "spin"]
+                "seed", "run_id", "earth", "rate_hz", "duration_s", "spin", "scheme_options", "timeseries"]
+SETTING_COLUMNS = ["trajectory", "scheme", "omega_r1_dps", "omega_r2_dps", "earth", "rate_hz", "duration_s", "spin",
+                   "scheme_options"]
+NO_OPTIONS = "{}"
 
 
 def imu_model_digest(model: dict) -> str:
     """Digest of an IMU model's content (the spec's SI values and the distribution)."""
-    spec = load_imu_spec(model["spec"])
-    dist = model.get("distribution", spec.distribution)
-    parts = [dist]
+    from .imu import resolve_model
+
+    spec = resolve_model(model)
+    parts = [spec.distribution]
     for t in (spec.gyro, spec.accel):
         parts += [list(map(float, t.bias)), list(map(float, t.scale_factor)), list(map(float, t.installation)),
                   None if t.nonorthogonality is None else np.asarray(t.nonorthogonality).tolist(),
@@ -45,7 +48,18 @@ def run_id(row: dict, model_digest: str) -> str:
                                "rate_hz", "spin")}
     key["duration_s"] = None if (row["duration_s"] is None or math.isnan(row["duration_s"])) else row["duration_s"]
     key["imu"] = model_digest
+    if row.get("scheme_options", NO_OPTIONS) != NO_OPTIONS:
+        # only schemes beyond constant rates carry options; plain schemes keep their ids
+        key["scheme_options"] = row["scheme_options"]
     return hashlib.blake2b(json.dumps(key, sort_keys=True).encode(), digest_size=8).hexdigest()
+
+
+def scheme_options(entry: dict) -> str:
+    """Canonical JSON of a scheme entry's options beyond its rates (NO_OPTIONS for plain schemes)."""
+    from .config import SCHEME_OPTION_KEYS
+
+    opts = {k: entry[k] for k in SCHEME_OPTION_KEYS if k in entry}
+    return json.dumps(opts, sort_keys=True) if opts else NO_OPTIONS
 
 
 def _scheme_settings(entry: dict, where: str):
@@ -53,6 +67,13 @@ def _scheme_settings(entry: dict, where: str):
     kind = entry["scheme"]
     if kind == "sins":
         return [("sins", 0.0, 0.0, float("nan"))]
+    if kind == "custom":
+        segs = entry.get("custom") or []
+        if not segs:
+            raise ConfigError(f"{where}.custom", segs, "a non-empty list of {duration_s, rate_a_dps, rate_b_dps}")
+        w1, w2 = float(segs[0].get("rate_a_dps", 0.0)), float(segs[0].get("rate_b_dps", 0.0))
+        return [("custom", w1, w2, w2 / w1 if w1 else float("nan"))]
+    srm_kind = "srm_reversing" if kind.endswith("_reversing") else "srm"
     if "pairs_dps" in entry:
         out = []
         for p in _as_list(f"{where}.pairs_dps", entry["pairs_dps"]):
@@ -61,24 +82,24 @@ def _scheme_settings(entry: dict, where: str):
             w1, w2 = float(p[0]), float(p[1])
             if w1 == 0:
                 raise ConfigError(f"{where}.pairs_dps", p, "omega_r1 != 0")
-            out.append(("srm" if w2 == 0 else kind, w1, w2, w2 / w1))
+            out.append((srm_kind if w2 == 0 else kind, w1, w2, w2 / w1))
         return out
     w1s = [float(w) for w in _as_list(f"{where}.omega_r1_dps", entry.get("omega_r1_dps"))]
     for w in w1s:
         if w == 0 or not math.isfinite(w) or abs(w) > 3600:
             raise ConfigError(f"{where}.omega_r1_dps", w, "non-zero, in [-3600, 3600] deg/s")
-    if kind == "srm":
-        return [("srm", w1, 0.0, 0.0) for w1 in w1s]
+    if kind.startswith("srm"):
+        return [(kind, w1, 0.0, 0.0) for w1 in w1s]
     out = []
     if "omega_r2_dps" in entry:
         for w1 in w1s:
             for w2 in _as_list(f"{where}.omega_r2_dps", entry["omega_r2_dps"]):
                 w2 = float(w2)
-                out.append(("srm" if w2 == 0 else "crm", w1, w2, w2 / w1))
+                out.append((srm_kind if w2 == 0 else kind, w1, w2, w2 / w1))
     for k in _as_list(f"{where}.k", entry.get("k", [])) if "k" in entry else []:
         K = parse_k(k, f"{where}.k")
         for w1 in w1s:
-            out.append(("srm" if K == 0 else "crm", w1, K * w1, K))
+            out.append((srm_kind if K == 0 else kind, w1, K * w1, K))
     return out
 
 
@@ -98,13 +119,15 @@ def expand_study(cfg: dict, study: str) -> pd.DataFrame:
     for traj in _as_list(f"studies.{study}.trajectories", st["trajectories"]):
         dur = durations.get(traj, float("nan")) if isinstance(durations, dict) else float(durations)
         for i, entry in enumerate(_as_list(f"studies.{study}.schemes", st["schemes"])):
+            opts = scheme_options(entry)
             for kind, w1, w2, K in _scheme_settings(entry, f"studies.{study}.schemes[{i}]"):
                 for m in model_names:
                     for d in range(draws):
                         row = dict(study=study, trajectory=traj, scheme=kind, K=K, omega_r1_dps=w1, omega_r2_dps=w2,
                                    imu_model=m, draw=d, seed=seed, earth=st.get("earth", cfg["earth"]),
                                    rate_hz=float(st.get("rate_hz", cfg["rate_hz"])), duration_s=float(dur),
-                                   spin=st.get("spin", cfg["spin"]), timeseries=bool(d < ts_draws and traj in ts_traj))
+                                   spin=st.get("spin", cfg["spin"]), scheme_options=opts,
+                                   timeseries=bool(d < ts_draws and traj in ts_traj))
                         row["run_id"] = run_id(row, digests[m])
                         rows.append(row)
     df = pd.DataFrame(rows, columns=PLAN_COLUMNS)
@@ -149,7 +172,7 @@ def sort_plan(plan: pd.DataFrame) -> pd.DataFrame:
     """Canonical order: by setting, then IMU model and draw (chunks then share truths)."""
     key = plan.assign(_dur=plan.duration_s.fillna(-1.0))
     order = key.sort_values(["study", "trajectory", "scheme", "omega_r1_dps", "omega_r2_dps", "earth", "rate_hz",
-                             "_dur", "spin", "imu_model", "draw", "run_id"], kind="mergesort").index
+                             "_dur", "spin", "scheme_options", "imu_model", "draw", "run_id"], kind="mergesort").index
     return plan.loc[order].reset_index(drop=True)
 
 

@@ -36,7 +36,8 @@ PLAN_FIELDS = [
     pa.field("K", pa.float64()), pa.field("omega_r1_dps", pa.float64()), pa.field("omega_r2_dps", pa.float64()),
     pa.field("imu_model", _DICT), pa.field("draw", pa.int64()), pa.field("seed", pa.int64()),
     pa.field("run_id", pa.string()), pa.field("earth", _DICT), pa.field("rate_hz", pa.float64()),
-    pa.field("duration_s", pa.float64()), pa.field("spin", _DICT), pa.field("timeseries", pa.bool_()),
+    pa.field("duration_s", pa.float64()), pa.field("spin", _DICT), pa.field("scheme_options", _DICT),
+    pa.field("timeseries", pa.bool_()),
 ]
 PLAN_SCHEMA = pa.schema(PLAN_FIELDS + [pa.field("chunk", pa.string())])
 

@@ -23,12 +23,53 @@ $defs:
       - enum: [stationary, yaw_manoeuvre, accel_decel, ballistic]
       - type: string
         pattern: "\\.ya?ml$"
+  motor:
+    type: object
+    additionalProperties: false
+    properties:
+      rate_offset_dps: {type: number, minimum: -100, maximum: 100}
+      ripple_dps: {type: number, minimum: 0, maximum: 100}
+      ripple_hz: {type: number, minimum: 0, maximum: 10000}
+      ripple_phase_deg: {type: number, minimum: -360, maximum: 360}
+  encoder:
+    type: object
+    additionalProperties: false
+    properties:
+      bits: {type: integer, minimum: 0, maximum: 32}
+      noise_arcsec: {type: number, minimum: 0, maximum: 36000}
   scheme:
     type: object
     additionalProperties: false
     required: [scheme]
     properties:
-      scheme: {enum: [sins, srm, crm]}
+      scheme: {enum: [sins, srm, crm, srm_reversing, crm_reversing, custom]}
+      label: {type: string}
+      reverse_every: {type: integer, minimum: 1, description: modulation periods of dwell between reversals}
+      reverse_platforms: {enum: [A, B, AB]}
+      accel_dps2: {type: number, minimum: 0, maximum: 1000000, description: "motor angular acceleration (0: ideal steps)"}
+      custom:
+        type: array
+        minItems: 1
+        items:
+          type: object
+          additionalProperties: false
+          required: [duration_s]
+          properties:
+            duration_s: {type: number, exclusiveMinimum: 0}
+            rate_a_dps: {type: number, minimum: -3600, maximum: 3600}
+            rate_b_dps: {type: number, minimum: -3600, maximum: 3600}
+      motor:
+        type: object
+        additionalProperties: false
+        properties:
+          A: {$ref: "#/$defs/motor"}
+          B: {$ref: "#/$defs/motor"}
+      encoder:
+        type: object
+        additionalProperties: false
+        properties:
+          A: {$ref: "#/$defs/encoder"}
+          B: {$ref: "#/$defs/encoder"}
       omega_r1_dps:
         type: array
         minItems: 1
@@ -85,6 +126,18 @@ $defs:
       rate_hz: {type: number, exclusiveMinimum: 0, maximum: 100000}
       earth: {enum: [full, simplified]}
       spin: {enum: [decoupled, strapped]}
+      budget:
+        description: error-budget roles of the study's IMU models (see crmsim.budget)
+        type: object
+        additionalProperties: false
+        required: [total, terms]
+        properties:
+          total: {type: string}
+          terms:
+            type: object
+            minProperties: 1
+            additionalProperties: {type: string}
+          platform: {type: string}
 properties:
   seed: {type: integer, minimum: 0, default: 0, description: study seed of every IMU draw}
   rate_hz: {type: number, exclusiveMinimum: 0, maximum: 100000, default: 1000, description: IMU sample rate (Hz)}
@@ -116,6 +169,11 @@ properties:
       properties:
         spec: {type: string}
         distribution: {enum: [fixed, normal], default: fixed}
+        terms:
+          description: keep only these error terms of the spec (one-term-at-a-time error budgets)
+          type: array
+          minItems: 1
+          items: {enum: [bias, scale_factor, installation, noise]}
   studies:
     type: object
     minProperties: 1
