@@ -1026,6 +1026,85 @@ def feasibility(omega_r1: float, omega_r2: float, tol: float = RESONANCE_TOL) ->
     return Feasibility(w1, w2, k, feasible, tuple(statuses), tol, max(beats) if beats else None)
 
 
+def _secular_means(omega_r1: float, omega_r2: float, tol: float = RESONANCE_TOL) -> dict:
+    """term name -> mean (secular) forcing vector for the probe errors (zeros where modulated)."""
+    model = ResponseModel(omega_r1, omega_r2, tol=tol)
+    w1, w2 = model.omega_r1, model.omega_r2
+    out = {}
+    for name, source, probe, comps, _ in _TERMS:
+        forcing = _term_forcing(model, source, probe, comps)
+        resonant = [c for key, c in forcing.terms.items() if is_resonant(key, w1, w2, tol)]
+        mean = sum(resonant, np.zeros(len(comps), dtype=complex)).real
+        full = np.zeros(3)
+        full[list(comps)] = mean
+        out[name] = full
+    return out
+
+
+@dataclass(frozen=True)
+class ReversalEffect:
+    """What reversing the platforms does to each term's secular (unmodulated) part.
+
+    status per term: 'modulated' (no secular part either way), 'removed' (the
+    reversed half's secular vector is the negative of the forward one, so it
+    averages out over a full cycle and leaves a bounded saw-tooth), 'kept'
+    (identical in both halves: reversal does not help), 'changed' (other).
+    cycle_s: the full cycle, two dwells of reverse_every periods plus two ramps.
+    """
+
+    omega_r1: float
+    omega_r2: float
+    reverse_every: int
+    platforms: str
+    dwell_s: float
+    ramp_s: float
+    cycle_s: float
+    status: dict
+
+    @property
+    def removed(self) -> list:
+        return [k for k, v in self.status.items() if v == "removed"]
+
+    @property
+    def remaining(self) -> list:
+        return [k for k, v in self.status.items() if v in ("kept", "changed")] + ["earth_rate_uncompensated"]
+
+
+def reversal_effect(omega_r1: float, omega_r2: float, reverse_every: int = 1, platforms: str = "AB",
+                    accel: float = 0.0, tol: float = RESONANCE_TOL) -> ReversalEffect:
+    """Effect of reversing platform A and/or B every ``reverse_every`` modulation periods (rates rad/s,
+    accel rad/s^2 with 0 for ideal steps).  The secular parts of the forward half (w1, w2) and of the
+    reversed half (+-w1, +-w2) are computed by the same Fourier machinery; ramps are short and their
+    own (small, bounded) contribution is not modelled here.
+    """
+    if platforms not in ("A", "B", "AB"):
+        raise ConfigError("platforms", platforms, "A | B | AB")
+    if reverse_every < 1:
+        raise ConfigError("reverse_every", reverse_every, "an integer >= 1")
+    period = modulation_period(omega_r1, omega_r2).period_s
+    if period is None:
+        raise ConfigError("omega_r2", omega_r2, "a rate ratio with a modulation period")
+    sa = -1.0 if "A" in platforms else 1.0
+    sb = -1.0 if "B" in platforms else 1.0
+    fwd = _secular_means(omega_r1, omega_r2, tol)
+    rev = _secular_means(sa * omega_r1, sb * omega_r2, tol)
+    status = {}
+    for name in fwd:
+        f, r = fwd[name], rev[name]
+        scale = max(np.abs(f).max(), np.abs(r).max())
+        if scale < 1e-12:
+            status[name] = "modulated"
+        elif np.abs(f + r).max() <= 1e-9 * scale:
+            status[name] = "removed"
+        elif np.abs(f - r).max() <= 1e-9 * scale:
+            status[name] = "kept"
+        else:
+            status[name] = "changed"
+    ramp = 0.0 if accel <= 0 else 2.0 * max(abs(omega_r1), abs(omega_r2)) / accel
+    dwell = reverse_every * period
+    return ReversalEffect(omega_r1, omega_r2, reverse_every, platforms, dwell, ramp, 2.0 * (dwell + ramp), status)
+
+
 # =============================================================================== modulation period
 
 
