@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from .._jit import njit
-from .geo import EARTH_SIMPLIFIED, gravity, position_rates, radii, rates_tuple
+from .geo import EARTH_SIMPLIFIED, gravity, position_rates, radii, radii_sc, rates_tuple
 from .rotation import rot_small as _rot_small
 
 KIND_SEGMENTS = 0
@@ -185,6 +185,13 @@ def _hermite(p0, p1, d0, d1, h, s):
             + (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * h * d1)
 
 
+@njit(inline="always")
+def _pos_rates_sc(sl, cl, h, vE, vN, vU):
+    """(dlat/dt, dlon/dt, dh/dt) from sin/cos of the latitude (no trig call)."""
+    rm, rn = radii_sc(sl)
+    return vN / (rm + h), vE / ((rn + h) * cl), vU
+
+
 @njit
 def segment_positions(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, pos0, h, n, pos):
     """RK4 integration of (lat, lon, h) with the analytic segment velocity.
@@ -205,6 +212,8 @@ def segment_positions(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, pos0, h, n
     k2 = np.empty(3)
     k3 = np.empty(3)
     k4 = np.empty(3)
+    V1 = np.empty(3)
+    segment_motion(0.0, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V1, Vd)
     for k in range(n):
         ta = k * h
         tb = (k + 1) * h
@@ -218,14 +227,19 @@ def segment_positions(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, pos0, h, n
                 t1 = bnd[j]
             dt = t1 - t0
             if dt > 0.0:
-                segment_motion(t0, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vd)
-                k1[0], k1[1], k1[2] = position_rates(y[0], y[2], V[0], V[1], V[2])
+                # V(t0) is the previous step's V(t1): the velocity is continuous across segments
+                sl0 = math.sin(y[0])
+                cl0 = math.cos(y[0])
+                k1[0], k1[1], k1[2] = _pos_rates_sc(sl0, cl0, y[2], V1[0], V1[1], V1[2])
                 tm = t0 + 0.5 * dt
                 segment_motion(tm, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vd)
-                k2[0], k2[1], k2[2] = position_rates(y[0] + 0.5 * dt * k1[0], y[2] + 0.5 * dt * k1[2], V[0], V[1], V[2])
-                k3[0], k3[1], k3[2] = position_rates(y[0] + 0.5 * dt * k2[0], y[2] + 0.5 * dt * k2[2], V[0], V[1], V[2])
-                segment_motion(t1, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vd)
-                k4[0], k4[1], k4[2] = position_rates(y[0] + dt * k3[0], y[2] + dt * k3[2], V[0], V[1], V[2])
+                cl, sl = _rot_small(cl0, sl0, 0.5 * dt * k1[0])
+                k2[0], k2[1], k2[2] = _pos_rates_sc(sl, cl, y[2] + 0.5 * dt * k1[2], V[0], V[1], V[2])
+                cl, sl = _rot_small(cl0, sl0, 0.5 * dt * k2[0])
+                k3[0], k3[1], k3[2] = _pos_rates_sc(sl, cl, y[2] + 0.5 * dt * k2[2], V[0], V[1], V[2])
+                segment_motion(t1, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V1, Vd)
+                cl, sl = _rot_small(cl0, sl0, dt * k3[0])
+                k4[0], k4[1], k4[2] = _pos_rates_sc(sl, cl, y[2] + dt * k3[2], V1[0], V1[1], V1[2])
                 for i in range(3):
                     y[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
             if t1 >= tb:
