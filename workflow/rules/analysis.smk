@@ -1,5 +1,102 @@
-# Statistics, figures and report (filled in by the statistics/report work).
+# Statistics, figures and report: stats -> figures -> report (HTML + PDF). All work is in crmsim.report;
+# the scripts only read the declared inputs and write the declared outputs. File names and the named
+# input/params functions come from crmsim.report.AnalysisFiles (built once from the config and the plans).
+
+from crmsim.report import AnalysisFiles
+
+ANALYSIS = AnalysisFiles(CONFIG, PLANS, REPORT_DIR)
+# rule all builds the report (common.smk's all_targets calls analysis_targets)
+analysis_targets = ANALYSIS.targets
 
 
-def analysis_targets(wildcards):
-    return []
+rule stats:
+    input:
+        unpack(ANALYSIS.stats_inputs),
+    output:
+        **ANALYSIS.stats_outputs(),
+    log:
+        "logs/stats.log",
+    benchmark:
+        "logs/benchmarks/stats.tsv"
+    conda:
+        "../envs/crmsim.yaml"
+    resources:
+        mem_mb=4000,
+    params:
+        analysis=ANALYSIS.stats_params,
+    script:
+        "../scripts/stats.py"
+
+
+rule figures:
+    input:
+        unpack(ANALYSIS.figures_inputs),
+    output:
+        error_distribution=report(
+            ANALYSIS.figure_files("error_distribution", "png"),
+            caption="../report/error_distribution.rst",
+            category="Figures",
+            subcategory="K sweep",
+        ),
+        median_heatmap=report(
+            ANALYSIS.figure_files("median_heatmap", "png"),
+            caption="../report/median_heatmap.rst",
+            category="Figures",
+            subcategory="K sweep",
+        ),
+        best_k_probability=report(
+            ANALYSIS.figure_files("best_k_probability", "png"),
+            caption="../report/best_k_probability.rst",
+            category="Figures",
+            subcategory="K sweep",
+        ),
+        theory_vs_simulation=report(
+            ANALYSIS.figure_files("theory_vs_simulation", "png"),
+            caption="../report/theory_vs_simulation.rst",
+            category="Figures",
+            subcategory="Theory",
+        ),
+        rate_dependence=report(
+            ANALYSIS.figure_files("rate_dependence", "png"),
+            caption="../report/rate_dependence.rst",
+            category="Figures",
+            subcategory="Same K",
+        ),
+        error_envelopes=report(
+            ANALYSIS.figure_files("error_envelopes", "png"),
+            caption="../report/error_envelopes.rst",
+            category="Figures",
+            subcategory="Paper schemes",
+        ),
+        pdf=ANALYSIS.figure_files(None, "pdf"),
+    log:
+        "logs/figures.log",
+    benchmark:
+        "logs/benchmarks/figures.tsv"
+    conda:
+        "../envs/crmsim.yaml"
+    resources:
+        mem_mb=4000,
+    params:
+        figures=ANALYSIS.figures_params,
+    script:
+        "../scripts/figures.py"
+
+
+rule report:
+    input:
+        unpack(ANALYSIS.report_inputs),
+    output:
+        **ANALYSIS.report_files(),
+    log:
+        "logs/report.log",
+    benchmark:
+        "logs/benchmarks/report.tsv"
+    conda:
+        "../envs/crmsim.yaml"
+    resources:
+        mem_mb=2000,
+    params:
+        report=ANALYSIS.report_params,
+    script:
+        "../scripts/report.py"
