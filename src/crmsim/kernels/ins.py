@@ -83,6 +83,20 @@ def run_errors(Cbn_true, Cbn_nav, att_true, vel_true, pos_true, vel_nav, pos_nav
     e[Q_P3] = math.sqrt(dpE * dpE + dpN * dpN + dpU * dpU)
 
 
+@njit(inline="always")
+def noise_setup(ep):
+    """Noise constants of a run from its error parameters: Gauss-Markov factors and drives, flags."""
+    gphi = ep[EP_GM_G_PHI]
+    gsig = ep[EP_GM_G_SIG]
+    aphi = ep[EP_GM_A_PHI]
+    asig = ep[EP_GM_A_SIG]
+    g_drive = gsig * math.sqrt(max(0.0, 1.0 - gphi * gphi))
+    a_drive = asig * math.sqrt(max(0.0, 1.0 - aphi * aphi))
+    has_white = ep[EP_SIG_GW] > 0.0 or ep[EP_SIG_AW] > 0.0
+    has_gm = gsig > 0.0 or asig > 0.0
+    return gphi, gsig, aphi, asig, g_drive, a_drive, has_white, has_gm
+
+
 @njit
 def init_gauss_markov(rng_state, z, gsig, asig, gm_g, gm_a):
     """Start the Gauss-Markov biases in their stationary distribution."""
@@ -123,14 +137,7 @@ def measure_increments(dth, dv, h, Mg, bg, Ma, ba, ep, rng_state, out_dth, out_d
     z = np.empty(6)
     gm_g = np.zeros(3)
     gm_a = np.zeros(3)
-    gphi = ep[EP_GM_G_PHI]
-    gsig = ep[EP_GM_G_SIG]
-    aphi = ep[EP_GM_A_PHI]
-    asig = ep[EP_GM_A_SIG]
-    g_drive = gsig * math.sqrt(max(0.0, 1.0 - gphi * gphi))
-    a_drive = asig * math.sqrt(max(0.0, 1.0 - aphi * aphi))
-    has_white = ep[EP_SIG_GW] > 0.0 or ep[EP_SIG_AW] > 0.0
-    has_gm = gsig > 0.0 or asig > 0.0
+    gphi, gsig, aphi, asig, g_drive, a_drive, has_white, has_gm = noise_setup(ep)
     if has_gm:
         init_gauss_markov(rng_state, z, gsig, asig, gm_g, gm_a)
     for j in range(dth.shape[0]):
@@ -189,14 +196,7 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
     maxabs = np.zeros(NQ)
     sig_gw = ep[EP_SIG_GW]
     sig_aw = ep[EP_SIG_AW]
-    gphi = ep[EP_GM_G_PHI]
-    gsig = ep[EP_GM_G_SIG]
-    aphi = ep[EP_GM_A_PHI]
-    asig = ep[EP_GM_A_SIG]
-    g_drive = gsig * math.sqrt(max(0.0, 1.0 - gphi * gphi))
-    a_drive = asig * math.sqrt(max(0.0, 1.0 - aphi * aphi))
-    has_white = sig_gw > 0.0 or sig_aw > 0.0
-    has_gm = gsig > 0.0 or asig > 0.0
+    gphi, gsig, aphi, asig, g_drive, a_drive, has_white, has_gm = noise_setup(ep)
     has_enc = enc_model[0] > 0.0 or enc_model[1] > 0.0 or enc_model[2] > 0.0 or enc_model[3] > 0.0
     if has_gm:
         init_gauss_markov(rng_state, z, gsig, asig, gm_g, gm_a)
