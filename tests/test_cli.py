@@ -148,3 +148,15 @@ def test_batch_cli_runs_resumes_and_splits(capsys, tmp_path):
     bad.write_text("studies: {s: {trajectories: [stationary], schemes: [{scheme: crm}], draws: 0}}\n")
     assert cli.main(["batch", str(bad)]) == 2
     assert "studies.s.draws" in capsys.readouterr().err
+
+
+def test_simulate_reversing_scheme_and_encoders(capsys):
+    base = ["simulate", "--trajectory", "stationary", "--omega-r1", "60", "--k", "2", "--duration", "12",
+            "--imu", "paper_table1", "--json"]
+    rc, out, _ = _run(capsys, *base, "--scheme", "crm_reversing", "--reverse-every", "1", "--accel", "600")
+    assert rc == 0 and json.loads(out)["status"] == "ok"
+    rc, out2, _ = _run(capsys, *base, "--scheme", "crm", "--encoder-bits", "10")
+    assert rc == 0 and json.loads(out2)["roll_rms_deg"] != json.loads(out)["roll_rms_deg"]
+    rc, _, err = _run(capsys, "simulate", "--trajectory", "stationary", "--scheme", "crm_reversing",
+                      "--omega-r1", "60", "--k", "2")
+    assert rc == 2 and "reverse_every" in err and len(err.strip().splitlines()) == 1

@@ -58,8 +58,19 @@ def _add_simulate(sub):
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--trajectory", required=True,
                    help="built-in name (stationary, yaw_manoeuvre, accel_decel, ballistic) or a YAML file")
-    p.add_argument("--scheme", required=True, choices=["sins", "srm", "crm"],
-                   help="sins: platforms locked; srm: platform A only; crm: both platforms")
+    p.add_argument("--scheme", required=True, choices=["sins", "srm", "crm", "srm_reversing", "crm_reversing"],
+                   help="sins: platforms locked; srm: platform A only; crm: both platforms; *_reversing: the "
+                        "platforms reverse every --reverse-every modulation periods")
+    p.add_argument("--reverse-every", type=int, default=0, metavar="N",
+                   help="modulation periods of dwell between reversals (the *_reversing schemes)")
+    p.add_argument("--reverse-platforms", default=None, choices=["A", "B", "AB"],
+                   help="which platforms reverse (default: AB for crm, A for srm)")
+    p.add_argument("--accel", type=_float("accel"), default=0.0, metavar="DPS2",
+                   help="motor angular acceleration between rates (deg/s^2; 0: ideal steps)")
+    p.add_argument("--encoder-bits", type=int, default=0, metavar="BITS",
+                   help="encoder quantisation of both platforms (bits per turn; 0: perfect)")
+    p.add_argument("--encoder-noise", type=_float("encoder_noise"), default=0.0, metavar="ARCSEC",
+                   help="encoder white noise of both platforms (arcsec)")
     p.add_argument("--omega-r1", type=_float("omega_r1"), default=None, help="platform A rate (deg/s)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--k", type=_k_value, default=None, help="K = omega_r2/omega_r1 (crm); write negative fractions attached: --k=-1/2")
@@ -93,7 +104,10 @@ def _cmd_simulate(args) -> int:
     if args.draw < 0:
         raise ConfigError("draw", args.draw, "an integer >= 0")
     tr = trajectory.load_trajectory(args.trajectory)
-    sch = platform.make_scheme(args.scheme, args.omega_r1, args.k, args.omega_r2, args.spin)
+    enc = {"bits": args.encoder_bits, "noise_arcsec": args.encoder_noise}
+    sch = platform.make_scheme(args.scheme, args.omega_r1, args.k, args.omega_r2, args.spin,
+                               reverse_every=args.reverse_every, reverse_platforms=args.reverse_platforms,
+                               accel_dps2=args.accel, encoder={"A": enc, "B": enc})
     spec = imu_mod.load_imu_spec(args.imu)
     rate = run.check_rate(args.rate)
     with warnings.catch_warnings(record=True) as caught:
