@@ -28,9 +28,11 @@ deg/s; durations in s; p-values, probabilities, K and ratios are dimensionless.
 from __future__ import annotations
 
 import base64
+import contextlib
 import json
 import math
-from dataclasses import replace
+import os
+import warnings
 from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
@@ -51,6 +53,7 @@ COMPARISONS = {
     "k_fixed_rate": "K at fixed omega_r1",
     "k_paper_pairs": "K over the paper's Table 2 rate pairs",
     "rate_fixed_k": "omega_r1 at fixed K",
+    "ballistic_table7": "SINS, SRM and CRM 60/120 on the ballistic trajectory (paper Table 7)",
 }
 
 #: Statistics tables written by the stats rule (results/stats/<name>.parquet).
@@ -92,23 +95,16 @@ def _is(col: pd.Series, value) -> np.ndarray:
 
 
 def imu_specs(config: Mapping, models: Iterable[str] | None = None) -> dict:
-    """imu_model name -> crmsim.imu.ImuSpec as the workflow resolves it.
+    """imu_model name -> crmsim.imu.ImuSpec as the workflow resolves it (crmsim.imu.resolve_model).
 
-    The spec is loaded from the config's ``imu_models[m]['spec']`` (a built-in name
-    or a YAML path) and takes the config's ``distribution`` when one is given, as
-    the batch engine does (crmsim.batch).  models: the names wanted (default all).
+    Each config model {spec, distribution?, terms?} loads its spec (a built-in name
+    or a YAML path) with the config's distribution and term selection, exactly as
+    the batch engine does.  models: the names wanted (default all).
     """
-    from .imu import load_imu_spec
+    from .imu import resolve_model
 
     defs = config["imu_models"]
-    out = {}
-    for m in (list(defs) if models is None else list(models)):
-        spec = load_imu_spec(defs[m]["spec"])
-        dist = defs[m].get("distribution")
-        if dist is not None and dist != spec.distribution:
-            spec = replace(spec, distribution=dist)
-        out[m] = spec
-    return out
+    return {m: resolve_model(defs[m]) for m in (list(defs) if models is None else list(models))}
 
 
 # =============================================================================== selections
@@ -327,7 +323,7 @@ def analyse_studies(runs: Mapping[str, pd.DataFrame], config: Mapping, *, alpha:
             res = k_statistics(t2, group_by=("trajectory", "imu_model"), **opts)
             for name, df in res.items():
                 parts[name].append(_tag(df, PAPER_STUDY, "k_paper_pairs"))
-        parts["table7"].append(_tag(ballistic_table(runs[PAPER_STUDY]), PAPER_STUDY, "k_paper_pairs"))
+        parts["table7"].append(_tag(ballistic_table(runs[PAPER_STUDY]), PAPER_STUDY, "ballistic_table7"))
     if RATE_STUDY in runs:
         res = rate_statistics(runs[RATE_STUDY], min_rate_dps=min_rate_dps, **opts)
         for name, df in res.items():
@@ -456,7 +452,6 @@ def write_figures(plan: Sequence[Mapping], outdir, runs: Mapping[str, pd.DataFra
     CPU-bound work, for the log only), warnings (list of 'Category: message').
     """
     import time
-    import warnings
 
     from . import plots
 
@@ -627,7 +622,8 @@ def _caption_theory(spec, runs, tables) -> str:
     desc = stats.PRIMARY_MEASURES[spec["measure"]].description
     return (f"First-order theory (expected {desc} over IMU draws, crmsim.theory.k_scan) against the simulated "
             f"median with its 95 % bootstrap CI, stationary trajectory only: the closed forms assume a stationary "
-            f"carrier (roll axis North, Earth rate off), so the moving trajectories have no theory counterpart. "
+            f"carrier (roll axis North, Earth rate off), so the moving trajectories have no theory counterpart; they have "
+            f"no white-noise term, so where the random walks dominate the simulation lies above the theory. "
             + "; ".join(parts) + ".")
 
 
@@ -743,53 +739,91 @@ def _count_phrase(counts: Mapping[str, int], total: int) -> str:
     return ", ".join(bits) + f" of {total}"
 
 
-def claim_statements(verdicts: pd.DataFrame, measure: str = MAIN_MEASURE) -> list[dict]:
-    """Plain-language answers per claim: {'claim', 'claim_text', 'answer', 'sentences'} (computed from the verdicts).
+_SUMMARY = {
+    "k2_or_k3_best": ("K = 2 or 3 had the lowest median in {yes} of {n} groups; in {partly} another K was lowest but "
+                      "K = 2 or 3 was not distinguishable from it; in {no} K = 2 and K = 3 were both significantly "
+                      "worse than the best K."),
+    "k_in_pm1_worse": ("Every tested K in [−1, 1] was significantly worse than the best K outside it in {yes} of {n} "
+                       "groups; in {partly} some K in [−1, 1] were not distinguishable from it; in {no} none was "
+                       "significantly worse."),
+    "rate_above_20dps_hardly_matters": ("Above 20 deg/s the rate hardly mattered (no significant difference, or "
+                                        "medians within 25 %) in {yes} of {n} groups; it mattered in {no}."),
+}
 
-    'answer' is the overall word for the claim on the main measure ('yes' only when
-    every judged group says yes, 'no' when none says yes or partly, else 'mixed');
-    sentences give the counts and the best K found, per comparison and IMU model.
+
+def _answer(verdicts: pd.Series) -> str:
+    """Overall word for a claim from its group verdicts (n/a ignored).
+
+    'yes' / 'no' when every judged group agrees; 'mostly yes' / 'mostly no' when more
+    than half do; 'partly' otherwise; 'not judged' without any judged group.
+    """
+    judged = verdicts[verdicts != "n/a"]
+    if judged.empty:
+        return "not judged"
+    for level in ("yes", "no"):
+        if (judged == level).all():
+            return level
+    for level in ("yes", "no"):
+        if float((judged == level).mean()) > 0.5:
+            return f"mostly {level}"
+    return "partly"
+
+
+def answer_class(answer: str) -> str:
+    """CSS class of an answer word ('v-yes', 'v-no', 'v-partly', 'v-na')."""
+    word = answer.split()[-1]
+    return {"yes": "v-yes", "no": "v-no", "partly": "v-partly"}.get(word, "v-na")
+
+
+def claim_statements(verdicts: pd.DataFrame, measure: str = MAIN_MEASURE) -> list[dict]:
+    """Plain-language answers per claim, computed from the verdicts.
+
+    Returns [{'claim', 'claim_text', 'answer', 'answer_class', 'summary', 'sentences'}]:
+    'answer' is the overall word on the main measure over the judged groups
+    (:func:`_answer`); 'summary' counts yes / not distinguishable / no; 'sentences' give the
+    counts and the best K per comparison and IMU model, and the measures where the
+    answer was 'no'.
     """
     out = []
     if verdicts.empty:
         return out
+    desc = stats.PRIMARY_MEASURES[measure].description if measure in stats.PRIMARY_MEASURES else measure
     for claim, text in stats.CLAIMS.items():
         v = verdicts.loc[verdicts["claim"] == claim]
         if v.empty:
             continue
         main = v.loc[_is(v["measure"], measure)]
-        judged = main.loc[main["verdict"] != "n/a"]
-        counts_all = v["verdict"].astype(str).value_counts()
-        if judged.empty:
-            answer = "not judged"
-        elif (judged["verdict"] == "yes").all():
-            answer = "yes"
-        elif not judged["verdict"].isin(["yes", "partly"]).any():
-            answer = "no"
-        else:
-            answer = "mixed"
+        verdict = main["verdict"].astype(str)
+        judged = verdict[verdict != "n/a"]
+        counts = {lv: int((judged == lv).sum()) for lv in VERDICT_LEVELS}
+        summary = (_SUMMARY[claim].format(n=len(judged), **counts) if len(judged)
+                   else "No group could be judged on this measure.")
+        if int((verdict == "n/a").sum()):
+            summary += f" {int((verdict == 'n/a').sum())} group(s) could not be judged (n/a)."
         sentences = []
         for (comp, model), g in main.groupby([main["comparison"], _str_col(main["imu_model"])], sort=False):
-            counts = g["verdict"].astype(str).value_counts()
-            s = (f"{comp}, {model}, {stats.PRIMARY_MEASURES[measure].description}: "
-                 f"{_count_phrase(counts, len(g))} groups")
+            gc = g["verdict"].astype(str).value_counts()
+            s = f"{comp}, {model}: {_count_phrase(gc, len(g))} groups"
             if claim != "rate_above_20dps_hardly_matters":
-                best = g["best_K"].dropna().astype(float)
+                best = g.loc[g["verdict"] != "n/a", "best_K"].dropna().astype(float)
                 if len(best):
                     freq = best.value_counts()
                     s += "; best K: " + ", ".join(f"{k_text(k)} ({n}×)" for k, n in freq.items())
-                worse = int((g["verdict"] == "no").sum())
-                if claim == "k2_or_k3_best" and worse:
-                    s += f"; in {worse} group(s) K = 2 and 3 are both significantly worse than the best K"
-                close = int((g["verdict"] == "partly").sum())
-                if claim == "k2_or_k3_best" and close:
-                    s += f"; in {close} group(s) K = 2 or 3 is not distinguishable from the best but not best"
             else:
-                for r in g.itertuples():
-                    s += f"; K = {float(r.K):g} ({r.trajectory}): {r.verdict}" if math.isfinite(float(r.K)) else ""
+                s += "; " + ", ".join(f"K = {_short(r.K)} on {r.trajectory}: {r.verdict}" for r in g.itertuples()
+                                      if math.isfinite(float(r.K)))
             sentences.append(s)
-        sentences.append(f"All measures together: {_count_phrase(counts_all, len(v))} tests.")
-        out.append({"claim": claim, "claim_text": text, "answer": answer, "sentences": sentences})
+        all_counts = v["verdict"].astype(str).value_counts()
+        tail = f"All {len(v)} tests (every measure): {_count_phrase(all_counts, len(v))}"
+        no = v.loc[v["verdict"] == "no"]
+        if len(no):
+            per = no["measure"].astype(str).value_counts()
+            tail += "; 'no' for " + ", ".join(f"{MEASURE_SHORT.get(m, m)} ({n})" for m, n in per.items())
+        sentences.append(tail + ".")
+        answer = _answer(verdict)
+        out.append({"claim": claim, "claim_text": text, "answer": answer, "answer_class": answer_class(answer),
+                    "summary": summary,
+                    "measure": desc, "sentences": sentences})
     return out
 
 
@@ -858,6 +892,14 @@ def diverged_runs(runs: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
 # =============================================================================== HTML
 
 
+#: Resolution of the figure PNGs (crmsim.plots.save_figure's default, dots per inch).
+FIGURE_DPI = 150
+#: Figures wider than this (in) go on landscape pages in the PDF.
+WIDE_FIGURE_IN = 9.0
+#: Text width of an A4 page with the report's margins (in): portrait 180 mm, landscape 273 mm.
+PORTRAIT_TEXT_WIDTH_IN = 7.08
+LANDSCAPE_TEXT_WIDTH_IN = 10.75
+
 TEMPLATE_DIR = Path(__file__).parent / "templates"
 TEMPLATE = "report.html.j2"
 CSS_FILE = "report.css"
@@ -877,11 +919,15 @@ def _png_size(path) -> tuple[int, int]:
 
 
 def _fmt_cell(x) -> str:
-    if isinstance(x, float) and not math.isfinite(x):
-        return ""
-    if isinstance(x, float):
-        return f"{x:g}"
+    """A value as data-attribute text: '' for NaN, floats exactly (17 significant digits), else str."""
+    if isinstance(x, (float, np.floating)):
+        return "" if not math.isfinite(float(x)) else format(float(x), ".17g")
     return str(x)
+
+
+def _short(x) -> str:
+    """K or a rate for display: 3 significant digits ('0.333', '2', '-4')."""
+    return f"{float(x):.3g}"
 
 
 def verdict_rows(verdicts: pd.DataFrame) -> list[dict]:
@@ -890,15 +936,15 @@ def verdict_rows(verdicts: pd.DataFrame) -> list[dict]:
     for r in verdicts.to_dict("records"):
         scope = [str(r["study"]), str(r["trajectory"])]
         if math.isfinite(float(r["omega_r1_dps"])):
-            scope.append(f"ω_r1 = {float(r['omega_r1_dps']):g} deg/s")
+            scope.append(f"ω_r1 = {_short(r['omega_r1_dps'])} deg/s")
         scope.append(str(r["imu_model"]))
         if math.isfinite(float(r["K"])):
-            scope.append(f"K = {float(r['K']):g}")
+            scope.append(f"K = {_short(r['K'])}")
         if r["claim"] == "rate_above_20dps_hardly_matters":
             best = f"lowest median {num(r['best_median'])} {r['unit']}" if math.isfinite(
                 float(r["best_median"])) else ""
         else:
-            best = (f"K = {float(r['best_K']):g}: {num(r['best_median'])} {r['unit']}"
+            best = (f"K = {_short(r['best_K'])}: {num(r['best_median'])} {r['unit']}"
                     if math.isfinite(float(r["best_K"])) else "")
         rows.append({
             "data": {c: _fmt_cell(r[c]) for c in ("study", "comparison", "trajectory", "omega_r1_dps", "imu_model",
@@ -947,7 +993,7 @@ def verdict_matrix(verdicts: pd.DataFrame) -> list[dict]:
             if claim == "rate_above_20dps_hardly_matters":
                 detail = f"Friedman p {p_text(r['friedman_p'])}"
             else:
-                detail = f"best K = {float(r['best_K']):g}" if math.isfinite(float(r["best_K"])) else ""
+                detail = f"best K = {_short(r['best_K'])}" if math.isfinite(float(r["best_K"])) else ""
             g["cells"][r["measure"]] = {"verdict": r["verdict"], "detail": detail, "data": shown["data"]}
         out.append({"claim": claim, "claim_text": text,
                     "measures": [(m, MEASURE_SHORT.get(m, m)) for m in measures], "rows": list(groups.values())})
@@ -976,11 +1022,15 @@ def table7_rows(table7: pd.DataFrame) -> list[dict]:
     return out
 
 
+def _setup_value(x) -> str:
+    return f"{x:g}" if isinstance(x, float) else str(x)
+
+
 def _setup_config(config: Mapping) -> list[tuple[str, str]]:
     keys = (("seed", "study seed"), ("rate_hz", "IMU rate (Hz)"), ("earth", "Earth model (truth and navigation)"),
             ("spin", "spin mode"), ("error_rate_hz", "error evaluation rate (Hz)"),
             ("timeseries_rate_hz", "time-series rate (Hz)"), ("divergence_bound_m", "divergence bound (m)"))
-    return [(label, _fmt_cell(config[k])) for k, label in keys if k in config]
+    return [(label, _setup_value(config[k])) for k, label in keys if k in config]
 
 
 def build_html(*, title: str, config: Mapping, runs: Mapping[str, pd.DataFrame], tables: Mapping[str, pd.DataFrame],
@@ -1008,9 +1058,13 @@ def build_html(*, title: str, config: Mapping, runs: Mapping[str, pd.DataFrame],
     for i, spec in enumerate(figures, start=1):
         path = figure_files[spec["stem"]]
         width, height = _png_size(path)
+        width_in = width / FIGURE_DPI
+        wide = width_in > WIDE_FIGURE_IN
+        # shown at (at most) its own size: fonts keep their size unless the page is narrower than the figure
+        pct = min(100.0, 100.0 * width_in / (LANDSCAPE_TEXT_WIDTH_IN if wide else PORTRAIT_TEXT_WIDTH_IN))
         figs.append({"number": i, "stem": spec["stem"], "kind": spec["kind"], "title": figure_title(spec),
                      "caption": figure_caption(spec, runs, tables), "src": png_data_uri(path),
-                     "wide": width > 1.6 * height, "alt": f"{figure_title(spec)} ({spec['stem']})"})
+                     "wide": wide, "width_pct": f"{pct:.0f}", "alt": f"{figure_title(spec)} ({spec['stem']})"})
     models = [{"name": m, "spec": str(d.get("spec")), "distribution": str(d.get("distribution", "spec's own"))}
               for m, d in config.get("imu_models", {}).items()]
     css = (TEMPLATE_DIR / CSS_FILE).read_text()
@@ -1044,8 +1098,29 @@ def build_html(*, title: str, config: Mapping, runs: Mapping[str, pd.DataFrame],
 # =============================================================================== PDF
 
 
+@contextlib.contextmanager
+def _fixed_source_date(epoch: str = "0"):
+    """SOURCE_DATE_EPOCH set while the PDF is written, unless the caller set it.
+
+    WeasyPrint subsets the fonts with fontTools, which stamps each subset's 'head'
+    table with the current time unless SOURCE_DATE_EPOCH is set: without it two
+    renderings of the same HTML differ in those bytes.
+    """
+    old = os.environ.get("SOURCE_DATE_EPOCH")
+    if old is None:
+        os.environ["SOURCE_DATE_EPOCH"] = epoch
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop("SOURCE_DATE_EPOCH", None)
+
+
 def write_pdf(html_text: str, path) -> str:
     """Render the HTML to a PDF with WeasyPrint (offline; no external resources); returns the engine used.
+
+    The same HTML gives the same PDF bytes (no creation date; font subsets stamped
+    with SOURCE_DATE_EPOCH, see :func:`_fixed_source_date`).
 
     Falls back to :func:`write_pdf_fallback` (matplotlib PdfPages, figures and plain
     text) when WeasyPrint cannot be imported.  Written atomically.
@@ -1055,12 +1130,17 @@ def write_pdf(html_text: str, path) -> str:
     tmp = path.with_name(f".{path.name}.tmp")
     try:
         try:
-            import weasyprint
+            with warnings.catch_warnings():
+                # an optional system library (HarfBuzz subsetting) missing: fontTools subsets instead
+                warnings.filterwarnings("ignore", message="HarfBuzz-Subset", category=DeprecationWarning)
+                import weasyprint
         except (ImportError, OSError):
-            write_pdf_fallback(html_text, tmp)
+            with _fixed_source_date():
+                write_pdf_fallback(html_text, tmp)
             engine = "matplotlib"
         else:
-            weasyprint.HTML(string=html_text, base_url=str(path.parent)).write_pdf(str(tmp))
+            with _fixed_source_date():
+                weasyprint.HTML(string=html_text, base_url=str(path.parent)).write_pdf(str(tmp))
             engine = f"weasyprint {weasyprint.__version__}"
         tmp.replace(path)
     finally:

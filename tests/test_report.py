@@ -1,0 +1,422 @@
+"""crmsim.report on small synthetic studies: statistics per study role, Table 7, the figure plan,
+numeric captions, the self-contained HTML (sections, embedded figures, verdict table) and the PDF."""
+from __future__ import annotations
+
+import json
+import math
+import re
+import warnings
+from html.parser import HTMLParser
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from crmsim import metrics, report, stats
+
+PYPDF = pytest.importorskip("pypdf")
+
+#: log median of the final horizontal position error (m) per K: K = 4 clearly best, K in [-1, 1] bad.
+LOG_MEDIAN = {-2.0: 1.0, 0.0: 3.0, 0.5: 2.2, 1.0: 2.6, 2.0: 0.8, 3.0: 0.5, 4.0: 0.0}
+TIMESERIES_COLUMNS = metrics.TIMESERIES_COLUMNS
+CONFIG = {
+    "seed": 11, "rate_hz": 1000.0, "earth": "full", "spin": "decoupled", "error_rate_hz": 100.0,
+    "timeseries_rate_hz": 10.0, "divergence_bound_m": 1e6,
+    "imu_models": {"bias_only": {"spec": "bias_only", "distribution": "normal"},
+                   "table1": {"spec": "paper_table1", "distribution": "normal"}},
+    "report": {"name": "unit", "title": "unit-test report"},
+    "studies": {
+        "k_sweep": {"description": "synthetic K sweep"},
+        "same_k": {"description": "synthetic same-K study"},
+        "paper_schemes": {"description": "synthetic paper schemes",
+                          "schemes": [{"scheme": "sins"}, {"scheme": "srm", "omega_r1_dps": [60]},
+                                      {"scheme": "crm", "pairs_dps": [[120, 60], [60, 120], [60, 180]]}]},
+    },
+}
+
+
+def _rows(study, traj, scheme, k, w1, w2, model, draws, value, duration):
+    n = len(draws)
+    sign = np.where(np.asarray(draws) % 2 == 0, 1.0, -1.0)
+    df = pd.DataFrame({
+        "study": study, "trajectory": traj, "scheme": scheme, "K": float(k), "omega_r1_dps": float(w1),
+        "omega_r2_dps": float(w2), "imu_model": model, "draw": np.asarray(draws, dtype="int64"), "seed": 11,
+        "run_id": [f"{study}/{traj}/{scheme}/{k:g}/{w1:g}/{w2:g}/{model}/{d}" for d in draws],
+        "duration_s": duration, "timeseries": study == "paper_schemes", "status": "ok", "t_stop_s": 60.0 if traj == "stationary" else 36.5,
+        "config_digest": f"digest-{model}", "crmsim_version": "0.1.0",
+        "ph_final_m": value, "pU_final_m": -0.3 * value, "v3_final_mps": 0.05 * value,
+        "ph_maxabs_m": 1.2 * value, "v3_maxabs_mps": 0.06 * value,
+    })
+    for col, scale in (("pitch_maxabs_deg", 0.002), ("roll_maxabs_deg", -0.004), ("yaw_maxabs_deg", 0.003),
+                       ("vE_maxabs_mps", 0.02), ("vN_maxabs_mps", 0.04), ("vU_maxabs_mps", -0.01),
+                       ("pE_maxabs_m", 0.5), ("pN_maxabs_m", 0.9), ("pU_maxabs_m", -0.3)):
+        df[col] = scale * value * sign
+    assert len(df) == n
+    return df
+
+
+def synthetic_studies(n_draws=12, seed=3):
+    """Three studies shaped like the workflow's (k_sweep, same_k, paper_schemes), lognormal and paired by draw."""
+    rng = np.random.default_rng(seed)
+    draws = np.arange(n_draws)
+    out = {}
+    parts = []
+    for traj, dur in (("stationary", 60.0), ("ballistic", float("nan"))):
+        effect = rng.normal(0, 0.4, n_draws)
+        for w1 in (30.0, 60.0):
+            for k, mu in LOG_MEDIAN.items():
+                v = np.exp(mu + effect + rng.normal(0, 0.1, n_draws)) * (60.0 / w1)
+                parts.append(_rows("k_sweep", traj, "srm" if k == 0 else "crm", k, w1, k * w1, "bias_only", draws, v,
+                                   dur))
+        parts.append(_rows("k_sweep", traj, "sins", float("nan"), 0.0, 0.0, "bias_only", draws,
+                           np.exp(4.0 + effect), dur))
+    k = pd.concat(parts, ignore_index=True)
+    k.loc[len(k) - 1, "status"] = "diverged"            # one diverged SINS run (baseline: never compared)
+    out["k_sweep"] = k
+    parts = []
+    effect = rng.normal(0, 0.4, n_draws)
+    for w1, mu in ((10.0, 2.0), (20.0, 1.0), (40.0, 0.9), (60.0, 0.95)):
+        parts.append(_rows("same_k", "stationary", "crm", 2.0, w1, 2 * w1, "bias_only", draws,
+                           np.exp(mu + effect + rng.normal(0, 0.1, n_draws)), 60.0))
+    out["same_k"] = pd.concat(parts, ignore_index=True)
+    parts = []
+    effect = rng.normal(0, 0.4, n_draws)
+    for scheme, w1, w2, mu in (("sins", 0.0, 0.0, 3.5), ("srm", 60.0, 0.0, 3.0), ("crm", 120.0, 60.0, 2.0),
+                               ("crm", 60.0, 120.0, 1.0), ("crm", 60.0, 180.0, 0.9)):
+        kk = float("nan") if scheme == "sins" else w2 / w1
+        parts.append(_rows("paper_schemes", "ballistic", scheme, kk, w1, w2, "table1", draws,
+                           np.exp(mu + effect + rng.normal(0, 0.1, n_draws)), float("nan")))
+    out["paper_schemes"] = pd.concat(parts, ignore_index=True)
+    for df in out.values():
+        for c in ("study", "trajectory", "scheme", "imu_model", "status", "config_digest", "crmsim_version"):
+            df[c] = df[c].astype("category")
+    return out
+
+
+def synthetic_timeseries(runs, n_t=31, duration=36.5):
+    t = np.linspace(0.0, duration, n_t).astype(np.float32)
+    size = {"sins": 50.0, "srm": 10.0, "crm": 1.0}
+    frames = []
+    for rid, scheme, d in zip(runs["run_id"].astype(str), runs["scheme"].astype(str), runs["draw"]):
+        a = size[scheme] * (1.0 + 0.1 * d)
+        cols = {c: (1e-3 * a * np.sin(t) * t / duration).astype(np.float32) for c in TIMESERIES_COLUMNS}
+        cols["dv_3"] = (0.01 * a * t / duration).astype(np.float32)
+        cols["dp_h"] = (a * (t / duration) ** 2).astype(np.float32)
+        frames.append(pd.DataFrame({"run_id": rid, "t": t, **cols}))
+    return pd.concat(frames, ignore_index=True)
+
+
+@pytest.fixture(scope="module")
+def studies():
+    return synthetic_studies()
+
+
+@pytest.fixture(scope="module")
+def tables(studies):
+    return report.analyse_studies(studies, CONFIG, seed=CONFIG["seed"])
+
+
+@pytest.fixture(scope="module")
+def built(studies, tables, tmp_path_factory):
+    """Figures, HTML and PDF of the synthetic studies (built once)."""
+    out = tmp_path_factory.mktemp("report")
+    plan = report.figure_plan(studies)
+    ts = synthetic_timeseries(studies["paper_schemes"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        done = report.write_figures(plan, out / "figures", studies, timeseries=ts, bootstrap=tables["bootstrap"],
+                                    theory=tables["theory_vs_simulation"], seed=CONFIG["seed"])
+    files = {f["stem"]: out / "figures" / f"{f['stem']}.png" for f in plan}
+    args = dict(title=CONFIG["report"]["title"], config=CONFIG, runs=studies, tables=tables, figures=plan,
+                figure_files=files, versions={"crmsim": "0.1.0", "numpy": "x"})
+    res = report.write_report(out / "report.html", out / "report.pdf", **args)
+    return {"dir": out, "plan": plan, "done": done, "args": args, "res": res,
+            "html": (out / "report.html").read_text(encoding="utf-8")}
+
+
+# =============================================================================== HTML parsing helpers
+
+
+class Doc(HTMLParser):
+    """Collects section ids, images, figures, verdict rows (data attributes + reason) and matrix cells."""
+
+    def __init__(self, text):
+        super().__init__(convert_charrefs=True)
+        self.sections, self.imgs, self.figures, self.rows, self.cells, self.external = [], [], [], [], [], []
+        self._cell = None
+        self._reason = None
+        self.feed(text)
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "section":
+            self.sections.append(a.get("id"))
+        if tag == "img":
+            self.imgs.append(a.get("src", ""))
+        if tag == "figure":
+            self.figures.append(a.get("id"))
+        if tag in ("link", "script") or (tag == "a" and a.get("href", "#").startswith("http")):
+            self.external.append((tag, a))
+        if tag == "tr" and "verdict-row" in (a.get("class") or ""):
+            self.rows.append({k[5:]: v for k, v in a.items() if k.startswith("data-")})
+        if tag == "td" and a.get("class") == "reason":
+            self._reason = []
+        if tag == "td" and a.get("class") == "vcell":
+            self.cells.append({k[5:]: v for k, v in a.items() if k.startswith("data-")})
+
+    def handle_endtag(self, tag):
+        if tag == "td" and self._reason is not None:
+            self.rows[-1]["reason"] = "".join(self._reason)
+            self._reason = None
+
+    def handle_data(self, data):
+        if self._reason is not None:
+            self._reason.append(data)
+
+
+def _cell(x):
+    if isinstance(x, float):
+        return "" if not math.isfinite(x) else format(x, ".17g")
+    return str(x)
+
+
+KEYS = ("study", "comparison", "trajectory", "omega_r1_dps", "imu_model", "K", "measure", "claim", "verdict")
+
+
+def expected_rows(verdicts):
+    return [{**{k.lower().replace("_", "-"): _cell(r[k]) for k in KEYS}, "reason": r["reason"]}
+            for r in verdicts.to_dict("records")]
+
+
+# =============================================================================== statistics
+
+
+def test_tables_are_tidy_and_tagged(tables):
+    assert set(tables) == set(report.STATS_TABLES)
+    for name, df in tables.items():
+        assert len(df) > 0, name
+        assert {"study", "comparison"} <= set(df.columns), name
+        assert set(df["comparison"]) <= set(report.COMPARISONS.values())
+
+
+def test_each_question_uses_its_study(tables):
+    v = tables["verdicts"]
+    rate = v[v.claim == "rate_above_20dps_hardly_matters"]
+    assert set(rate.study) == {"same_k"} and len(rate) == len(stats.PRIMARY_MEASURES)
+    k = v[v.claim != "rate_above_20dps_hardly_matters"]
+    assert set(k.study) == {"k_sweep", "paper_schemes"}
+    # k_sweep: one test per (trajectory, omega_r1, model, measure, claim)
+    ks = k[k.study == "k_sweep"]
+    assert len(ks) == 2 * 2 * 1 * len(stats.PRIMARY_MEASURES) * 2
+    # the planted optimum is found, K = 2 / 3 are significantly worse: the answer is "no"
+    main = ks[(ks.measure == "horizontal_position_final") & (ks.claim == "k2_or_k3_best")]
+    assert (main.best_K == 4.0).all() and (main.verdict == "no").all()
+    inner = ks[(ks.measure == "horizontal_position_final") & (ks.claim == "k_in_pm1_worse")]
+    assert (inner.verdict == "yes").all()
+    # paper pairs: K over the printed rate pairs, SRM 60 (Table 7 only) and SINS excluded
+    pw = tables["pairwise"]
+    pp = pw[pw.study == "paper_schemes"]
+    assert sorted(set(pp.K)) == [0.5, 2.0, 3.0]
+    # rate claim: 20, 40, 60 deg/s within 10 %: hardly matters
+    r = tables["rate"]
+    assert r.loc[r.measure == "horizontal_position_final", "rates_dps"].iloc[0] == "20, 40, 60"
+    assert rate.loc[rate.measure == "horizontal_position_final", "verdict"].iloc[0] == "yes"
+    # verdicts sorted in report order
+    assert v.equals(report.sort_verdicts(v))
+
+
+def test_bootstrap_holds_both_treatments(tables):
+    b = tables["bootstrap"]
+    assert set(b.treatment) == {"K", "omega_r1_dps"}
+    rate = b[b.treatment == "omega_r1_dps"]
+    assert sorted(set(rate.omega_r1_dps)) == [10.0, 20.0, 40.0, 60.0]   # every rate, below 20 too
+    assert (b.n_resamples == stats.MIN_RESAMPLES).all()
+    assert np.allclose(b[b.treatment == "K"].groupby(["study", "trajectory", "omega_r1_dps", "imu_model", "measure"],
+                                                      dropna=False).p_best.sum(), 1.0)
+
+
+def test_theory_only_on_the_stationary_trajectory(tables):
+    t = tables["theory_vs_simulation"]
+    assert set(t.trajectory) == {"stationary"} and set(t.study) == {"k_sweep"}
+    assert set(t.measure) == set(stats.THEORY_COLUMNS)
+    assert set(t.omega_r1_dps) == {30.0, 60.0}
+    assert set(t.K) == set(LOG_MEDIAN)
+
+
+def test_table7_signed_medians_and_paper_values(studies, tables):
+    t7 = tables["table7"]
+    assert len(t7) == 3 * len(report.PAPER_TABLE7)
+    crm = t7[(t7.scheme_label == "CRM 60/120") & (t7.quantity == "pN")].iloc[0]
+    assert crm.paper == -0.224 and crm.unit == "m"
+    runs = studies["paper_schemes"]
+    sel = runs[(runs.scheme == "crm") & (runs.omega_r1_dps == 60) & (runs.omega_r2_dps == 120)]
+    v = sel.pN_maxabs_m.to_numpy(float)
+    assert crm["median"] == pytest.approx(np.median(v)) and crm["p05"] == pytest.approx(np.quantile(v, 0.05))
+    assert crm["median_abs"] == pytest.approx(np.median(np.abs(v))) and crm["n_ok"] == len(sel)
+    assert set(t7.comparison) == {report.COMPARISONS["ballistic_table7"]}
+    assert t7[t7.scheme_label == "SINS"].paper.isna().all()
+    srm = t7[t7.scheme_label == "SRM"]
+    assert (srm.n_ok == len(runs[runs.scheme == "srm"])).all()
+
+
+def test_imu_specs_resolve_like_the_batch_engine():
+    from crmsim import batch
+
+    specs = report.imu_specs(CONFIG)
+    for m in CONFIG["imu_models"]:
+        assert repr(specs[m]) == repr(batch._spec_for(CONFIG["imu_models"], m))
+        assert specs[m].distribution == "normal"
+
+
+def test_number_formatting():
+    assert report.num(5.4321) == "5.43" and report.num(0.012345) == "0.0123" and report.num(1234.5) == "1234"
+    assert report.num(float("nan")) == "n/a" and report.num(0) == "0" and report.num(-0.5) == "-0.500"
+    assert report.ci_text(5.4, 4.9, 6.0, "m") == "5.40 m [CI 4.90–6.00]"
+    assert report.k_text(0) == "0 (SRM)" and report.k_text(1 / 3) == "0.333"
+
+
+# =============================================================================== figures
+
+
+def test_figure_plan_is_deterministic_and_json(studies):
+    plan = report.figure_plan(studies)
+    assert plan == report.figure_plan(studies) and json.loads(json.dumps(plan)) == plan
+    kinds = [f["kind"] for f in plan]
+    assert set(kinds) == set(report.FIGURE_KINDS)
+    assert kinds == sorted(kinds, key=report.FIGURE_KINDS.index)
+    by_stem = {f["stem"]: f for f in plan}
+    assert by_stem["error_distribution_bias_only"]["omega_r1_dps"] == 60.0
+    assert by_stem["rate_dependence_bias_only"]["K"] == 2.0
+    assert by_stem["error_envelopes"] == {"study": "paper_schemes", "kind": "error_envelopes", "stem": "error_envelopes",
+                                          "trajectory": "ballistic", "imu_model": "table1", "omega_r1_dps": 60.0,
+                                          "K": 2.0}
+    assert len(stems := report.figure_stems(plan)) == len(set(stems))
+
+
+def test_figures_render_without_warnings(built):
+    for f in built["done"]:
+        assert f["warnings"] == [], f["stem"]
+        png, pdf = (p for p in f["files"])
+        assert png.endswith(".png") and pdf.endswith(".pdf")
+
+
+def test_captions_state_the_numbers(built, tables):
+    html = built["html"]
+    b = tables["bootstrap"]
+    row = b[(b.study == "k_sweep") & (b.treatment == "K") & (b.trajectory == "stationary") & (b.omega_r1_dps == 60)
+            & (b.measure == "horizontal_position_final") & (b.K == 4.0)].iloc[0]
+    assert f"best K = 4: {report.ci_text(row['median'], row.ci_low, row.ci_high, 'm')}" in html
+    t = tables["theory_vs_simulation"]
+    rho = t[(t.measure == "horizontal_position_final") & (t.imu_model == "bias_only") & (t.omega_r1_dps == 60)]
+    assert f"Spearman ρ = {report.num(rho.spearman_rho.iloc[0], 2)}" in html
+    assert "stationary trajectory only" in html
+
+
+# =============================================================================== HTML
+
+
+def test_html_sections_in_order_and_self_contained(built):
+    doc = Doc(built["html"])
+    assert doc.sections == ["verdicts", "setup", "figures", "table7", "method", "verdict-details"]
+    assert doc.external == []
+    assert len(doc.imgs) == len(built["plan"]) > 0
+    for src in doc.imgs:
+        assert src.startswith("data:image/png;base64,")
+    assert doc.figures == [f"fig-{f['stem']}" for f in built["plan"]]
+    assert not re.search(r"\b(19|20)\d\d-\d\d-\d\d[T ]\d\d:\d\d", built["html"])     # no wall-clock time
+
+
+def test_html_verdict_table_equals_the_verdicts(built, tables):
+    doc = Doc(built["html"])
+    exp = expected_rows(tables["verdicts"])
+    assert doc.rows == exp
+    cells = sorted(json.dumps(c, sort_keys=True) for c in doc.cells)
+    assert cells == sorted(json.dumps({k: v for k, v in r.items() if k != "reason"}, sort_keys=True) for r in exp)
+
+
+def test_html_says_no_plainly(built):
+    html = built["html"]
+    assert '<h3>K = 2 or 3 best: <span class="verdict v-no">mostly no</span></h3>' in html
+    assert "<li>K at fixed omega_r1, bias_only: no in 4 of 4 groups; best K: 4 (4×)</li>" in html
+    assert "K = 2 and K = 3 were both significantly worse than the best K" in html
+    assert "not distinguishable" in html
+
+
+def test_html_setup_counts_and_versions(built, studies):
+    html = built["html"]
+    for name, runs in studies.items():
+        assert f"<td>{name}</td>" in html
+        assert f'<td class="num">{len(runs)}</td>' in html
+    assert "digest-bias_only" in html and "0.1.0" in html
+    assert "<th>numpy</th><td>x</td>" in html
+    # the one diverged run: counted in the study row and listed
+    assert "<tr><td>k_sweep</td><td>ballistic</td><td>bias_only</td><td>sins</td>" in html
+    n = len(studies["k_sweep"])
+    assert f'<td class="num">{n}</td><td class="num">{n - 1}</td><td class="num">1</td>' in html
+
+
+def test_html_is_reproducible(built):
+    assert report.build_html(**built["args"]) == built["html"]
+
+
+def test_table7_side_by_side(built):
+    html = built["html"]
+    assert '<tr data-quantity="pN">' in html and "18.119" in html and "-0.224" in html
+    for label, unit, *_ in report.PAPER_TABLE7.values():
+        assert f"<td>{label}</td><td>{unit}</td>" in html
+
+
+# =============================================================================== PDF
+
+
+def test_pdf_pages_and_text(built):
+    assert built["res"]["pdf_engine"].startswith("weasyprint")
+    pdf = PYPDF.PdfReader(str(built["dir"] / "report.pdf"))
+    assert 6 <= len(pdf.pages) <= 30
+    text = " ".join(p.extract_text() for p in pdf.pages)
+    for needle in ("1. Verdicts", "2. Study set-up", "3. Figures", "Table 7", "5. Method", "Appendix A",
+                   "K = 2 or 3 best"):
+        assert needle in text, needle
+    assert "page 1 of" in text
+    # the same HTML gives the same PDF bytes
+    again = built["dir"] / "again.pdf"
+    report.write_pdf(built["html"], again)
+    assert again.read_bytes() == (built["dir"] / "report.pdf").read_bytes()
+
+
+def test_pdf_fallback_without_weasyprint(built, tmp_path, monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_weasyprint(name, *args, **kwargs):
+        if name == "weasyprint":
+            raise ImportError("weasyprint hidden by the test")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_weasyprint)
+    out = tmp_path / "fallback.pdf"
+    assert report.write_pdf(built["html"], out) == "matplotlib"
+    pdf = PYPDF.PdfReader(str(out))
+    assert len(pdf.pages) >= len(built["plan"]) + 1
+    text = " ".join(p.extract_text() for p in pdf.pages)
+    assert "Verdicts" in text and "Figure 1." in text
+
+
+# =============================================================================== workflow wiring
+
+
+def test_analysis_files_wiring(studies):
+    files = report.AnalysisFiles(CONFIG, studies, "reports/unit")
+    assert files.studies == ["k_sweep", "same_k", "paper_schemes"]
+    assert files.targets(None) == ["reports/unit/report.html", "reports/unit/report.pdf"]
+    assert set(files.stats_outputs()) == set(report.STATS_TABLES)
+    inputs = files.report_inputs(None)
+    assert {f"figure_{s}" for s in report.figure_stems(files.figures)} <= set(inputs)
+    assert files.figures_inputs(None)["timeseries"] == "results/paper_schemes/timeseries.parquet"
+    params = json.loads(files.stats_params(None))
+    assert set(params["config"]["imu_models"]) == {"bias_only", "table1"}
+    assert list(params["config"]["studies"]) == ["paper_schemes"]
+    assert files.report_params(None) == files.report_params(None)
+    other = report.AnalysisFiles({**CONFIG, "studies": {"reversal": {}}}, {"reversal": studies["k_sweep"]}, "reports/x")
+    assert other.studies == [] and other.targets(None) == [] and other.figures == []
