@@ -19,8 +19,8 @@ STUDIES = ["k_sweep", "same_k", "paper_schemes"]
 
 
 def smk(workdir, *args, config=TEST_CONFIG, check=True, **kw):
-    cmd = [SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--directory", str(workdir), "--configfile", str(config),
-           *args]
+    # --configfile takes several values: it goes last so that it cannot swallow a target
+    cmd = [SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--directory", str(workdir), *args, "--configfile", str(config)]
     return subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, check=check, **kw)
 
 
@@ -134,13 +134,18 @@ def test_cluster_generic_executor_runs_self_contained_jobs(reference, tmp_path):
     pytest.importorskip("snakemake_executor_plugin_cluster_generic")
     submit = tmp_path / "submit.sh"
     submit.write_text('#!/usr/bin/env bash\n# stand-in for a batch system: run the job script detached\n'
+                      f'echo "$1" >> {tmp_path / "submitted.log"}\n'
                       'nohup bash "$1" > "$1.out" 2>&1 &\necho $!\n')
     submit.chmod(0o755)
     wd = tmp_path / "wd"
     wd.mkdir()
-    smk(wd, "--executor", "cluster-generic", "--cluster-generic-submit-cmd", str(submit), "--jobs", "2",
+    # one study is enough to show that jobs run from their declared inputs in fresh processes
+    target = "results/same_k/runs.parquet"
+    smk(wd, target, "--executor", "cluster-generic", "--cluster-generic-submit-cmd", str(submit), "--jobs", "3",
         "--latency-wait", "30", "--workflow-profile", "none", "--scheduler", "greedy")
-    assert outputs(wd) == outputs(reference)
+    assert (wd / target).read_bytes() == (reference / target).read_bytes()
+    submitted = (tmp_path / "submitted.log").read_text().split()
+    assert len(submitted) >= 1 + 3 + 1          # compile_kernels, three simulate chunks, aggregate
 
 
 def test_lint_snakefmt_and_slurm_profile_parse():
