@@ -364,6 +364,9 @@ def test_table7_side_by_side(built):
     assert '<tr data-quantity="pN">' in html and "18.119" in html and "-0.224" in html
     for label, unit, *_ in report.PAPER_TABLE7.values():
         assert f"<td>{label}</td><td>{unit}</td>" in html
+    ratios = {r["quantity"]: r for r in report.table7_ratios(built["args"]["tables"]["table7"])}
+    assert ratios["pN"]["paper"] == "81"                # 18.119 / 0.224
+    assert f"δP_N 81× against {ratios['pN']['ours']}×" in html
 
 
 # =============================================================================== PDF

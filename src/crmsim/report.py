@@ -894,10 +894,9 @@ def diverged_runs(runs: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
 
 #: Resolution of the figure PNGs (crmsim.plots.save_figure's default, dots per inch).
 FIGURE_DPI = 150
-#: Figures wider than this (in) go on landscape pages in the PDF.
+#: Figures wider than this (in) are marked 'wide' (CSS class).
 WIDE_FIGURE_IN = 9.0
-#: Text width of an A4 page with the report's margins (in): portrait 180 mm, landscape 273 mm.
-PORTRAIT_TEXT_WIDTH_IN = 7.08
+#: Text width (in) of the report's landscape A4 pages (figures section): 297 mm - 2 x 12 mm margins.
 LANDSCAPE_TEXT_WIDTH_IN = 10.75
 
 TEMPLATE_DIR = Path(__file__).parent / "templates"
@@ -1022,6 +1021,22 @@ def table7_rows(table7: pd.DataFrame) -> list[dict]:
     return out
 
 
+def table7_ratios(table7: pd.DataFrame) -> list[dict]:
+    """|SRM| / |CRM 60/120| per Table 7 quantity: the paper's and ours (ratio of the medians of |maximum|)."""
+    out = []
+    if table7.empty:
+        return out
+    for q, (label, unit, *_rest) in PAPER_TABLE7.items():
+        g = table7.loc[table7["quantity"] == q].set_index("scheme_label")
+        if not {"SRM", "CRM 60/120"} <= set(g.index):
+            continue
+        srm, crm = g.loc["SRM"], g.loc["CRM 60/120"]
+        paper = abs(float(srm["paper"])) / abs(float(crm["paper"])) if float(crm["paper"]) != 0 else float("nan")
+        ours = float(srm["median_abs"]) / float(crm["median_abs"]) if float(crm["median_abs"]) > 0 else float("nan")
+        out.append({"quantity": q, "label": label, "paper": num(paper, 2), "ours": num(ours, 2)})
+    return out
+
+
 def _setup_value(x) -> str:
     return f"{x:g}" if isinstance(x, float) else str(x)
 
@@ -1060,8 +1075,9 @@ def build_html(*, title: str, config: Mapping, runs: Mapping[str, pd.DataFrame],
         width, height = _png_size(path)
         width_in = width / FIGURE_DPI
         wide = width_in > WIDE_FIGURE_IN
-        # shown at (at most) its own size: fonts keep their size unless the page is narrower than the figure
-        pct = min(100.0, 100.0 * width_in / (LANDSCAPE_TEXT_WIDTH_IN if wide else PORTRAIT_TEXT_WIDTH_IN))
+        # figures sit on landscape pages, each at (at most) its own size: fonts keep their size unless the
+        # figure is wider than the page
+        pct = min(100.0, 100.0 * width_in / LANDSCAPE_TEXT_WIDTH_IN)
         figs.append({"number": i, "stem": spec["stem"], "kind": spec["kind"], "title": figure_title(spec),
                      "caption": figure_caption(spec, runs, tables), "src": png_data_uri(path),
                      "wide": wide, "width_pct": f"{pct:.0f}", "alt": f"{figure_title(spec)} ({spec['stem']})"})
@@ -1085,7 +1101,8 @@ def build_html(*, title: str, config: Mapping, runs: Mapping[str, pd.DataFrame],
         "setup_config": _setup_config(config), "models": models, "studies": study_setup(runs, config),
         "versions": dict(versions) if versions is not None else package_versions(),
         "diverged": diverged_runs(runs).to_dict("records"),
-        "figures": figs, "table7": table7_rows(t7), "table7_schemes": [s for s in TABLE7_SCHEMES if s != "SINS"],
+        "figures": figs, "figures_dir": str(Path(next(iter(figure_files.values()))).parent) if figure_files else "",
+        "table7": table7_rows(t7), "table7_ratios": table7_ratios(t7), "table7_schemes": [s for s in TABLE7_SCHEMES if s != "SINS"],
         "table7_meta": t7_meta, "n_resamples": int(n_resamples), "alpha": alpha,
         "main_measure": stats.PRIMARY_MEASURES[MAIN_MEASURE].description,
         "measures": [(m, v.description, v.unit) for m, v in stats.PRIMARY_MEASURES.items()],
