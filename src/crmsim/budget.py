@@ -118,6 +118,15 @@ def regression(total: pd.DataFrame, n_boot: int = 500, seed: int = 0) -> pd.Data
         cols_all = [c for cs in present.values() for c in cs]
         X = tot[cols_all].to_numpy(float)
         n = len(tot)
+        if n < 2 * (len(cols_all) + 1):
+            # too few draws for the number of drawn values: the fit would interpolate (residual 0,
+            # shares above 1); report no shares rather than misleading ones
+            for ch in CHANNELS:
+                for t in list(present) + ["residual", "total"]:
+                    rows.append(dict(zip(GROUP, key), channel=ch, unit=CHANNEL_UNITS[ch], term=t, method="regression",
+                                     mean_square=float("nan"), share=float("nan"), share_se=float("nan"), n_draws=n,
+                                     note=f"underdetermined: {n} draws for {len(cols_all)} drawn values"))
+            continue
         for ch, ecols in CHANNELS.items():
             parts = {t: 0.0 for t in present}
             parts["residual"] = 0.0
@@ -143,7 +152,10 @@ def regression(total: pd.DataFrame, n_boot: int = 500, seed: int = 0) -> pd.Data
             rows.append(dict(zip(GROUP, key), channel=ch, unit=CHANNEL_UNITS[ch], term="total", method="regression",
                              mean_square=float(var_e), share=float(total_share), share_se=float("nan"), n_draws=n))
     out = pd.DataFrame(rows)
-    if n_boot and len(total) > len(TERM_COLUMNS) + 2:
+    if "note" not in out:
+        out["note"] = ""
+    out["note"] = out["note"].fillna("")
+    if n_boot and out.share.notna().any():
         out = _regression_se(total, out, n_boot, seed)
     return out
 

@@ -106,4 +106,5 @@ def all_targets(wildcards):
         + all_runs_files(wildcards)
         + all_summary_files(wildcards)
         + analysis_targets(wildcards)
+        + beyond_targets(wildcards)
     )
