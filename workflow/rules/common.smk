@@ -108,3 +108,33 @@ def all_targets(wildcards):
         + analysis_targets(wildcards)
         + beyond_targets(wildcards)
     )
+
+
+# ---- studies beyond the paper (workflow/rules/beyond.smk)
+
+
+def beyond_studies():
+    """Studies with an error-budget block or reversing schemes."""
+    out = []
+    for s, st in CONFIG["studies"].items():
+        kinds = {sc.get("scheme") for sc in st["schemes"]}
+        if "budget" in st or "crm_reversing" in kinds or "srm_reversing" in kinds:
+            out.append(s)
+    return out
+
+
+def beyond_inputs(wildcards):
+    return {s: f"results/{s}/runs.parquet" for s in beyond_studies()}
+
+
+def beyond_config(wildcards):
+    return json.dumps(
+        {"studies": {s: CONFIG["studies"][s] for s in beyond_studies()}},
+        sort_keys=True,
+    )
+
+
+def beyond_targets(wildcards):
+    if not beyond_studies():
+        return []
+    return [f"{REPORT_DIR}/beyond.html", f"{REPORT_DIR}/beyond.pdf"]
