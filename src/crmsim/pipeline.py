@@ -116,9 +116,7 @@ def aggregate_study(runs_files, timeseries_files, runs_out, summary_out, timeser
 
     tables = [results.read_runs_table(f) for f in sorted(map(str, runs_files))]
     df = pa.concat_tables(tables).to_pandas() if tables else results.RUNS_SCHEMA.empty_table().to_pandas()
-    keys = df[results.SORT_KEYS].astype({c: str for c in results.SORT_KEYS
-                                         if isinstance(df[c].dtype, pd.CategoricalDtype)})
-    df = df.loc[keys.sort_values(results.SORT_KEYS, kind="mergesort").index].reset_index(drop=True)
+    df = results.sort_runs(df)
     results.write_table_atomic(results.to_table(df, results.RUNS_SCHEMA), runs_out, row_group_size=65536)
     summ = summarize(df)
     results.write_table_atomic(pa.Table.from_pandas(summ, preserve_index=False), summary_out)

@@ -217,14 +217,18 @@ def load(path) -> pd.DataFrame:
     return df
 
 
+def sort_runs(df: pd.DataFrame) -> pd.DataFrame:
+    """Rows in the canonical order of the consolidated file (SORT_KEYS; text order for dictionary
+    columns, whose category order would follow first appearance)."""
+    keys = df[SORT_KEYS].astype({c: str for c in SORT_KEYS if isinstance(df[c].dtype, pd.CategoricalDtype)})
+    return df.loc[keys.sort_values(SORT_KEYS, kind="mergesort").index].reset_index(drop=True)
+
+
 def consolidate(study_dir, out=None, row_group_size: int = 65536) -> Path:
     """Merge ``<study>/runs/`` into the sorted ``<study>/runs.parquet`` (the users' entry point)."""
     study_dir = Path(study_dir)
     table = read_runs_table(study_dir / "runs")
-    df = table.to_pandas()
-    # sort on the text of dictionary columns (category order would follow first appearance)
-    keys = df[SORT_KEYS].astype({c: str for c in SORT_KEYS if isinstance(df[c].dtype, pd.CategoricalDtype)})
-    df = df.loc[keys.sort_values(SORT_KEYS, kind="mergesort").index].reset_index(drop=True)
+    df = sort_runs(table.to_pandas())
     out = Path(out) if out is not None else study_dir / "runs.parquet"
     write_table_atomic(to_table(df, RUNS_SCHEMA), out, row_group_size=row_group_size)
     return out

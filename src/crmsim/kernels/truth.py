@@ -186,6 +186,15 @@ def _hermite(p0, p1, d0, d1, h, s):
 
 
 @njit(inline="always")
+def _piece_end(bnd, j, tb):
+    """End of the quadrature/RK4 piece that starts a sample interval ending at tb: the next switch
+    time bnd[j] if it falls inside, else tb (bnd sorted)."""
+    if j < bnd.shape[0] and bnd[j] < tb:
+        return bnd[j]
+    return tb
+
+
+@njit(inline="always")
 def _pos_rates_sc(sl, cl, h, vE, vN, vU):
     """(dlat/dt, dlon/dt, dh/dt) from sin/cos of the latitude (no trig call)."""
     rm, rn = radii_sc(sl)
@@ -222,9 +231,7 @@ def segment_positions(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, pos0, h, n
         t0 = ta
         j = ib
         while True:
-            t1 = tb
-            if j < nb and bnd[j] < tb:
-                t1 = bnd[j]
+            t1 = _piece_end(bnd, j, tb)
             dt = t1 - t0
             if dt > 0.0:
                 # V(t0) is the previous step's V(t1): the velocity is continuous across segments
@@ -444,9 +451,7 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
         t0 = ta
         j = ib
         while True:
-            t1 = tb
-            if j < nb and bnd[j] < tb:
-                t1 = bnd[j]
+            t1 = _piece_end(bnd, j, tb)
             half = 0.5 * (t1 - t0)
             mid = 0.5 * (t1 + t0)
             if half > 0.0:
