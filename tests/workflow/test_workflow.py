@@ -161,11 +161,14 @@ def test_lint_snakefmt_and_slurm_profile_parse():
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
 
 
-def test_default_config_plans_the_expected_jobs():
+def test_default_config_plans_the_expected_jobs(tmp_path):
     from crmsim import config, pipeline
     cfg = config.load_config(REPO / "config" / "config.yaml")
     n_chunks = sum(len(pipeline.study_plan(cfg, s).chunk.unique()) for s in cfg["studies"])
-    r = subprocess.run([SNAKEMAKE, "-n"], cwd=REPO, capture_output=True, text=True)
+    # an empty working directory: results a user already has in the checkout must not change the plan
+    r = subprocess.run([SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--directory", str(tmp_path), "-n",
+                        "--configfile", str(REPO / "config" / "config.yaml")], cwd=tmp_path, capture_output=True,
+                       text=True)
     assert r.returncode == 0, r.stderr[-2000:]
     log = r.stdout + r.stderr
     assert _count_jobs(log, "simulate") == n_chunks
