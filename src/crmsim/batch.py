@@ -2,10 +2,12 @@
 
 Structure: the truth (true motion and exact IMU increments) is built once per
 setting (trajectory, scheme, rates, options) and shared by every draw of that
-setting; the draws are navigated in parallel (numba prange over draws), each
-with its own noise stream keyed by (study seed, draw id).  Every draw runs the
-same kernel as the single-run path, so results are bit-identical to
-``crmsim.run.simulate`` whatever the thread count or chunking.
+setting; the draws are navigated in lock-step SIMD lanes, tiles of lanes in
+parallel (``run.navigate_draws``, kernels.lanes), each draw with its own noise
+stream keyed by (study seed, draw id).  A draw's arithmetic does not depend on
+its lane, tile or companions, and the single-run path runs the same kernel, so
+results are bit-identical to ``crmsim.run.simulate`` whatever the thread count
+or chunking.
 
 Errors are accumulated on the fly (no full-rate error arrays are kept); a run
 whose errors go non-finite or beyond ``divergence_bound_m`` is stopped and
@@ -22,11 +24,9 @@ import pandas as pd
 from . import __version__, earth, metrics
 from .imu import draw_imu, load_imu_spec
 from .kernels import ins as kins
-from .kernels.batch import navigate_many
 from .platform import make_scheme
 from .plan import SETTING_COLUMNS, sort_plan
-from .run import (DEFAULT_DIVERGENCE_M, DEFAULT_ERROR_RATE_HZ, STATUS_NAMES, build_truth, encoder_model, encoder_seed,
-                  error_every, error_params)
+from .run import DEFAULT_DIVERGENCE_M, DEFAULT_ERROR_RATE_HZ, STATUS_NAMES, build_truth, navigate_draws
 from .trajectory import load_trajectory
 
 DEFAULT_TIMESERIES_RATE_HZ = 10.0
@@ -89,31 +89,11 @@ def run(table: pd.DataFrame, options: BatchOptions, progress=None):
         truth = _setting_truth(first)
         D = len(rows)
         draws = [draw_imu(specs[m], int(s), int(d)) for m, s, d in zip(rows.imu_model, rows.seed, rows.draw)]
-        Mg = np.stack([d.gyro_matrix() for d in draws])
-        Ma = np.stack([d.accel_matrix() for d in draws])
-        bg = np.stack([d.gyro_bias for d in draws])
-        ba = np.stack([d.accel_bias for d in draws])
-        ep = np.stack([error_params(d, truth.h) for d in draws])
-        rng = np.stack([d.noise_seed.copy() for d in draws])
-        enc_rng = np.stack([encoder_seed(d) for d in draws])
         ts_mask = rows.timeseries.to_numpy(bool)
-        ts_slot = np.full(D, -1, dtype=np.int64)
-        ts_slot[ts_mask] = np.arange(int(ts_mask.sum()))
-        n_slots = max(1, int(ts_mask.sum()))
-        ts_rate = min(options.timeseries_rate_hz, truth.rate_hz / 2)
-        ts_every = max(1, int(round(truth.rate_hz / 2 / ts_rate)))
-        n_ts_max = truth.n // (2 * ts_every) + 3
-        ts_t = np.zeros((n_slots, n_ts_max))
-        ts_e = np.zeros((n_slots, n_ts_max, kins.NQ))
-        stats = np.zeros((D, kins.NQ, 3))
-        status = np.zeros(D, dtype=np.int64)
-        t_stop = np.zeros(D)
-        n_ts = np.zeros(D, dtype=np.int64)
-        navigate_many(truth.dth, truth.dv, truth.att, truth.vel, truth.pos, truth.enc, truth.enc, truth.h,
-                      earth.model_flag(truth.earth), Mg, bg, Ma, ba, ep, rng, encoder_model(truth.scheme), enc_rng,
-                      float(options.divergence_bound_m),
-                      error_every(truth.rate_hz, options.error_rate_hz), ts_every, ts_slot, ts_t, ts_e, stats,
-                      status, t_stop, n_ts)
+        lr = navigate_draws(truth, draws, ts_mask=ts_mask,
+                            timeseries_rate_hz=min(options.timeseries_rate_hz, truth.rate_hz / 2),
+                            divergence_bound_m=float(options.divergence_bound_m), error_rate_hz=options.error_rate_hz)
+        stats, status, t_stop, n_ts, ts_slot = lr.stats, lr.status, lr.t_stop, lr.n_ts, lr.ts_slot
         res = rows.copy()
         imu_cols = pd.DataFrame([d.columns() for d in draws], index=rows.index)
         stat_cols = pd.DataFrame([metrics.stats_to_dict(s) for s in stats], index=rows.index)
@@ -128,8 +108,9 @@ def run(table: pd.DataFrame, options: BatchOptions, progress=None):
         for d in np.flatnonzero(ts_mask):
             slot = ts_slot[d]
             m = int(n_ts[d])
-            tsd = pd.DataFrame((ts_e[slot, :m] * scale).astype(np.float32), columns=list(metrics.TIMESERIES_COLUMNS))
-            tsd.insert(0, "t", ts_t[slot, :m].astype(np.float32))
+            tsd = pd.DataFrame((lr.ts_e[slot, :m] * scale).astype(np.float32),
+                               columns=list(metrics.TIMESERIES_COLUMNS))
+            tsd.insert(0, "t", lr.ts_t[slot, :m].astype(np.float32))
             tsd.insert(0, "run_id", rows.run_id.iat[d])
             ts_frames.append(tsd)
         if progress is not None:

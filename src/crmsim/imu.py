@@ -248,13 +248,13 @@ def draw_seed_sequence(study_seed: int, draw: int, tag: int) -> np.random.SeedSe
 
 
 def noise_seed(study_seed: int, draw: int) -> np.ndarray:
-    """Four uint64 words seeding the kernel's per-draw noise generator."""
-    return draw_seed_sequence(study_seed, draw, _TAG_NOISE).generate_state(4, np.uint64)
+    """The uint64 words (rng.STATE_WORDS) seeding the kernel's per-draw noise generator."""
+    return draw_seed_sequence(study_seed, draw, _TAG_NOISE).generate_state(8, np.uint64)
 
 
 def encoder_noise_seed(study_seed: int, draw: int) -> np.ndarray:
-    """Four uint64 words seeding the per-draw encoder-noise generator."""
-    return draw_seed_sequence(study_seed, draw, _TAG_ENCODER).generate_state(4, np.uint64)
+    """The uint64 words (rng.STATE_WORDS) seeding the per-draw encoder-noise generator."""
+    return draw_seed_sequence(study_seed, draw, _TAG_ENCODER).generate_state(8, np.uint64)
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from . import earth, metrics, units
 from .errors import ConfigError, check_range
 from .imu import IDEAL, ImuDraw, ImuSpec, draw_imu
 from .kernels import ins as kins
+from .kernels import lanes as klanes
 from .kernels import truth as ktruth
 from .platform import Scheme
 from .trajectory import Trajectory
@@ -185,34 +186,116 @@ def error_every(rate_hz: float, error_rate_hz: float) -> int:
     return max(1, int(round(rate_hz / 2 / error_rate_hz)))
 
 
+#: Largest rotation (rad) of the IMU over one navigation update (two samples) the kernels accept:
+#: their rotation-vector exponential is a series exact to rounding up to 1 rad (kernels.lanes).
+MAX_UPDATE_ANGLE_RAD = 0.9
+
+
+def check_update_angle(truth: Truth) -> float:
+    """The largest |rotation| of the IMU over one navigation update; ConfigError naming rate_hz if too large."""
+    dth = truth.dth
+    m = dth.shape[0] // 2 * 2
+    phi = dth[0:m:2] + dth[1:m:2]
+    worst = float(np.sqrt((phi * phi).sum(axis=1)).max()) if m else 0.0
+    if dth.shape[0] > m:
+        worst = max(worst, float(np.linalg.norm(dth[-1])))
+    if not worst <= MAX_UPDATE_ANGLE_RAD:
+        need = truth.rate_hz * worst / MAX_UPDATE_ANGLE_RAD
+        raise ConfigError("rate_hz", truth.rate_hz,
+                          f">= {need:.0f} Hz for this motion (the IMU turns {worst:.2f} rad per two-sample update; "
+                          f"at most {MAX_UPDATE_ANGLE_RAD} rad)")
+    return worst
+
+
+@dataclass
+class LaneResults:
+    """Per-draw outputs of ``navigate_draws`` (leading axis = draw)."""
+
+    stats: np.ndarray        # (D, NQ, 3) final, signed max-abs, rms (SI)
+    status: np.ndarray       # (D,) kins.STATUS_*
+    t_stop: np.ndarray       # (D,) s
+    n_ts: np.ndarray         # (D,) time-series rows written
+    ts_slot: np.ndarray      # (D,) row of ts_t / ts_e, -1 = none
+    ts_t: np.ndarray         # (slots, rows) s
+    ts_e: np.ndarray         # (slots, rows, NQ) SI
+
+
+def _noise_signature(ep: np.ndarray) -> tuple[bool, bool]:
+    return (bool(ep[kins.EP_SIG_GW] > 0 or ep[kins.EP_SIG_AW] > 0),
+            bool(ep[kins.EP_GM_G_SIG] > 0 or ep[kins.EP_GM_A_SIG] > 0))
+
+
+def lane_tiles(signatures: list) -> np.ndarray:
+    """Group draws into tiles of klanes.LANES draws sharing a noise signature (-1 pads a tile)."""
+    L = klanes.LANES
+    rows = []
+    groups: dict = {}
+    for d, sig in enumerate(signatures):
+        groups.setdefault(sig, []).append(d)
+    for members in groups.values():
+        for i in range(0, len(members), L):
+            row = members[i:i + L]
+            rows.append(row + [-1] * (L - len(row)))
+    return np.array(rows, dtype=np.int64).reshape(-1, L)
+
+
+def navigate_draws(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz: float | None = None,
+                   divergence_bound_m: float = DEFAULT_DIVERGENCE_M, error_rate_hz: float = DEFAULT_ERROR_RATE_HZ,
+                   enc_nav: np.ndarray | None = None) -> LaneResults:
+    """Navigate many draws through one truth in lock-step lanes (kernels.lanes), in parallel over tiles.
+
+    Each draw's result depends on nothing but the draw (not on the other draws,
+    their number or order, the tiling or the thread count): the single-run path
+    is this function with one draw.  ts_mask[d] selects the draws whose error
+    time series is recorded at ``timeseries_rate_hz``.
+    """
+    check_update_angle(truth)
+    D = len(draws)
+    h = truth.h
+    Mg = np.stack([d.gyro_matrix() for d in draws])
+    Ma = np.stack([d.accel_matrix() for d in draws])
+    bg = np.stack([d.gyro_bias for d in draws])
+    ba = np.stack([d.accel_bias for d in draws])
+    ep = np.stack([error_params(d, h) for d in draws])
+    rng = np.stack([d.noise_seed.copy() for d in draws])
+    enc_rng = np.stack([encoder_seed(d) for d in draws])
+    ts_mask = np.zeros(D, bool) if ts_mask is None or timeseries_rate_hz is None else np.asarray(ts_mask, bool)
+    ts_every = 0
+    n_ts_max = 1
+    if ts_mask.any():
+        ts_rate = check_range("timeseries_rate", timeseries_rate_hz, 0.0, truth.rate_hz / 2, lo_open=True, unit="Hz")
+        ts_every = max(1, int(round(truth.rate_hz / 2 / ts_rate)))
+        n_ts_max = truth.n // (2 * ts_every) + 3
+    ts_slot = np.full(D, -1, dtype=np.int64)
+    ts_slot[ts_mask] = np.arange(int(ts_mask.sum()))
+    n_slots = max(1, int(ts_mask.sum()))
+    out = LaneResults(stats=np.zeros((D, kins.NQ, 3)), status=np.zeros(D, dtype=np.int64), t_stop=np.zeros(D),
+                      n_ts=np.zeros(D, dtype=np.int64), ts_slot=ts_slot, ts_t=np.zeros((n_slots, n_ts_max)),
+                      ts_e=np.zeros((n_slots, n_ts_max, kins.NQ)))
+    tiles = lane_tiles([_noise_signature(e) for e in ep])
+    klanes.navigate_tiles(truth.dth, truth.dv, truth.att, truth.vel, truth.pos, truth.enc,
+                          truth.enc if enc_nav is None else enc_nav, h, earth.model_flag(truth.earth), Mg, bg, Ma, ba,
+                          ep, rng, encoder_model(truth.scheme), enc_rng, float(divergence_bound_m),
+                          error_every(truth.rate_hz, error_rate_hz), ts_every, ts_slot, out.ts_t, out.ts_e, tiles,
+                          out.stats, out.status, out.t_stop, out.n_ts)
+    return out
+
+
 def navigate_draw(truth: Truth, draw: ImuDraw, timeseries_rate_hz: float | None = None,
                   divergence_bound_m: float = DEFAULT_DIVERGENCE_M, enc_nav: np.ndarray | None = None,
                   error_rate_hz: float = DEFAULT_ERROR_RATE_HZ) -> RunResult:
     """Navigate one draw through a prepared truth; statistics and optional decimated time series."""
-    h = truth.h
-    ep = error_params(draw, h)
-    rng_state = draw.noise_seed.copy()
-    ts_every = 0
-    n_ts_max = 1
-    if timeseries_rate_hz is not None:
-        ts_rate = check_range("timeseries_rate", timeseries_rate_hz, 0.0, truth.rate_hz / 2, lo_open=True, unit="Hz")
-        ts_every = max(1, int(round(truth.rate_hz / 2 / ts_rate)))
-        n_ts_max = truth.n // (2 * ts_every) + 3
-    ts_t = np.zeros(n_ts_max)
-    ts_e = np.zeros((n_ts_max, kins.NQ))
-    stats = np.zeros((kins.NQ, 3))
-    enc_nav = truth.enc if enc_nav is None else enc_nav
-    status, t_stop, n_ts = kins.navigate(
-        truth.dth, truth.dv, truth.att, truth.vel, truth.pos, truth.enc, enc_nav, h,
-        earth.model_flag(truth.earth), draw.gyro_matrix(), draw.gyro_bias, draw.accel_matrix(), draw.accel_bias,
-        ep, rng_state, encoder_model(truth.scheme), encoder_seed(draw), float(divergence_bound_m), error_every(truth.rate_hz, error_rate_hz), ts_every,
-        ts_t, ts_e, stats)
+    res = navigate_draws(truth, [draw], ts_mask=[timeseries_rate_hz is not None],
+                         timeseries_rate_hz=timeseries_rate_hz, divergence_bound_m=divergence_bound_m,
+                         error_rate_hz=error_rate_hz, enc_nav=enc_nav)
+    stats = res.stats[0]
     ts = None
-    if ts_every:
-        vals = ts_e[:n_ts] * metrics.timeseries_scale()
+    if timeseries_rate_hz is not None:
+        n_ts = int(res.n_ts[0])
+        vals = res.ts_e[0, :n_ts] * metrics.timeseries_scale()
         ts = pd.DataFrame(vals, columns=list(metrics.TIMESERIES_COLUMNS))
-        ts.insert(0, "t", ts_t[:n_ts])
-    return RunResult(metrics.stats_to_dict(stats), STATUS_NAMES[int(status)], float(t_stop), truth.n,
+        ts.insert(0, "t", res.ts_t[0, :n_ts])
+    return RunResult(metrics.stats_to_dict(stats), STATUS_NAMES[int(res.status[0])], float(res.t_stop[0]), truth.n,
                      truth.duration, ts, draw, stats)
 
 

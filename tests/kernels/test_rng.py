@@ -29,3 +29,34 @@ def test_normal_statistics():
     # Kolmogorov-Smirnov against N(0,1) and no lag-1 correlation
     assert stats.kstest(x, "norm").pvalue > 1e-3
     assert abs(np.corrcoef(x[:-1], x[1:])[0, 1]) < 0.01
+
+
+def test_tail_and_wedge_paths_have_the_normal_probabilities():
+    # 2e6 variates: beyond r = 3.654 (tail path only) p = 2.58e-4; |z| in (2, 3) (mostly wedges) p = 0.0428
+    x = _draw(noise_seed(7, 1), 2_000_000)
+    for lo, hi in ((3.6541528853610088, np.inf), (2.0, 3.0), (0.0, 0.5)):
+        p = 2 * (stats.norm.sf(lo) - stats.norm.sf(hi))
+        k = int(((np.abs(x) > lo) & (np.abs(x) <= hi)).sum())
+        sd = np.sqrt(x.size * p * (1 - p))
+        assert abs(k - x.size * p) < 5 * sd, (lo, hi, k, x.size * p)
+
+
+def test_main_stream_advances_one_word_per_normal():
+    # the property the lock-step lanes rely on: slow draws take their extra words from the auxiliary stream
+    from crmsim.kernels.rng import next_u64
+    import numba
+
+    @numba.njit
+    def advance(s, n):
+        for _ in range(n):
+            next_u64(s)
+
+    s = noise_seed(3, 2)
+    n = 50_000
+    t = s.copy()
+    out = np.empty(n)
+    fill_normals(t, out, n)
+    ref = s.copy()
+    advance(ref, n)
+    np.testing.assert_array_equal(t[:4], ref[:4])
+    assert not np.array_equal(t[4:], s[4:])      # some draws did need the auxiliary stream

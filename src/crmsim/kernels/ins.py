@@ -155,9 +155,9 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
     enc_nav : (n+1, 2) true platform angles the encoders read (rad)
     enc_model : (4,) encoder quantum A, B (rad, 0 = none) and white noise sigma A, B (rad);
         the navigation computer's projectile attitude uses the measured angles
-    enc_rng : uint64[4] encoder-noise state (a stream of its own: IMU noise is unchanged by it)
+    enc_rng : uint64[8] encoder-noise state (rng.STATE_WORDS) (a stream of its own: IMU noise is unchanged by it)
     Mg, Ma : 3x3 sensor matrices I + diag(SF) + N;  bg, ba : constant biases (rad/s, m/s^2)
-    ep : error parameters (EP_* layout);  rng_state : uint64[4] noise state (advanced)
+    ep : error parameters (EP_* layout);  rng_state : uint64[8] noise state (rng.STATE_WORDS) (advanced)
     div_bound_m : position error (m) beyond which the run is declared diverged
     err_every : evaluate the errors (statistics, divergence check) every err_every epochs, and at the end
     ts_every : record the time series every ts_every epochs (0: never) into ts_t, ts_e
@@ -321,11 +321,13 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
         if n_ep % 1000 == 0:
             orthonormalize(C, S1, S2)
 
-        # --- errors at epoch k (every err_every epochs, at time-series epochs and at the end)
+        # --- errors at epoch k: statistics and divergence check every err_every epochs and at the end;
+        # time-series epochs record the errors without entering the statistics (so recording a time
+        # series never changes a run's statistics)
+        err_due = n_ep % err_every == 0 or k >= n
         ts_due = ts_every > 0 and n_ep % ts_every == 0
-        if not (n_ep % err_every == 0 or ts_due or k >= n):
+        if not (err_due or ts_due):
             continue
-        n_err += 1
         euler_to_dcm(att[k, 0], att[k, 1], att[k, 2], Cbn_true)
         if has_enc:
             a_m = enc_nav[k, 0]
@@ -342,6 +344,14 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
             platform_dcm(enc_nav[k, 0], enc_nav[k, 1], Csb)
         mat_mul_nt(C, Csb, Cbn_nav)
         run_errors(Cbn_true, Cbn_nav, att[k], vel[k], pos[k], V, P, e, E, eul)
+        if ts_due and n_ts < ts_t.shape[0]:
+            ts_t[n_ts] = k * h
+            for i in range(NQ):
+                ts_e[n_ts, i] = e[i]
+            n_ts += 1
+        if not err_due:
+            continue
+        n_err += 1
         for i in range(NQ):
             x = e[i]
             ssq[i] += x * x
@@ -349,11 +359,6 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
                 maxabs[i] = abs(x)
                 stats[i, S_MAXABS] = x
             stats[i, S_FINAL] = x
-        if ts_due and n_ts < ts_t.shape[0]:
-            ts_t[n_ts] = k * h
-            for i in range(NQ):
-                ts_e[n_ts, i] = e[i]
-            n_ts += 1
         # divergence: any non-finite error or a position error beyond the bound
         bad = False
         for i in range(NQ):

@@ -1,8 +1,18 @@
 """Per-draw noise generator for numba kernels: xoshiro256** with ziggurat normals.
 
-Each run owns its 4-word state, seeded from numpy's SeedSequence keyed by
+Each run owns an 8-word state, seeded from numpy's SeedSequence keyed by
 (study seed, draw id), so a run's noise depends on nothing but its draw: not on
 the order of execution, the chunking or the thread count.
+
+The state holds two xoshiro256** streams.  Every normal takes exactly one
+64-bit word of the main stream (words 0-3): layer index, sign and abscissa of
+the ziggurat.  The rare draws that miss the fast path (1.5 %) take whatever
+else they need (wedge test, tail, restart) from the auxiliary stream (words
+4-7).  So the main stream advances one word per normal whatever happens, and
+the lock-step lanes of ``kernels.lanes`` can draw the fast path of every lane
+at once and repair the few slow draws afterwards, in place, with results
+identical to this scalar generator.  Each normal is a function of fresh,
+independent uniform bits, so the variates are exactly N(0, 1) and independent.
 """
 import math
 
@@ -19,28 +29,32 @@ def _rotl(x, k):
     return (x << np.uint64(k)) | (x >> np.uint64(64 - k))
 
 
+STATE_WORDS = 8     # main stream (0-3), auxiliary stream (4-7)
+AUX = 4             # offset of the auxiliary stream
+
+
 @njit(inline="always")
-def next_u64(s):
-    """Advance the xoshiro256** state s (uint64[4]) and return 64 random bits."""
-    result = _rotl(s[1] * np.uint64(5), 7) * np.uint64(9)
-    t = s[1] << np.uint64(17)
-    s[2] ^= s[0]
-    s[3] ^= s[1]
-    s[1] ^= s[2]
-    s[0] ^= s[3]
-    s[2] ^= t
-    s[3] = _rotl(s[3], 45)
+def next_u64(s, o=0):
+    """Advance the xoshiro256** state s[o:o+4] (uint64) and return 64 random bits."""
+    result = _rotl(s[o + 1] * np.uint64(5), 7) * np.uint64(9)
+    t = s[o + 1] << np.uint64(17)
+    s[o + 2] ^= s[o + 0]
+    s[o + 3] ^= s[o + 1]
+    s[o + 1] ^= s[o + 2]
+    s[o + 0] ^= s[o + 3]
+    s[o + 2] ^= t
+    s[o + 3] = _rotl(s[o + 3], 45)
     return result
 
 
 @njit(inline="always")
-def uniform(s):
-    """Uniform double in [0, 1) with 53 random bits."""
-    return float(next_u64(s) >> np.uint64(11)) * _INV_2_53
+def uniform(s, o=0):
+    """Uniform double in [0, 1) with 53 random bits from the stream s[o:o+4]."""
+    return float(next_u64(s, o) >> np.uint64(11)) * _INV_2_53
 
 
-def _ziggurat_tables(n_layers=128, r=3.442619855899, v=9.91256303526217e-3):
-    """Layer edges x_i of the normal ziggurat (Marsaglia & Tsang's 128-layer constants).
+def _ziggurat_tables(n_layers=256, r=3.6541528853610088, v=4.92867323399e-3):
+    """Layer edges x_i of the normal ziggurat (Marsaglia & Tsang's 256-layer constants).
 
     Layer 0 is the base strip (width v/f(r), tail beyond r); layer i >= 1 spans
     heights f(x_i)..f(x_i+1) over [0, x_i]; every layer has area v.
@@ -58,16 +72,29 @@ def _ziggurat_tables(n_layers=128, r=3.442619855899, v=9.91256303526217e-3):
 
 
 _ZX, _ZF, _ZRATIO = _ziggurat_tables()
-_ZR = 3.442619855899
+_ZR = 3.6541528853610088
+_ZMASK = 255           # layer index bits
 
 
 @njit(inline="always")
-def normal(s):
-    """One N(0, 1) variate (ziggurat; ~99 % of calls take the fast path: one draw, one compare)."""
+def fast_normal(bits):
+    """(value, accepted) of the ziggurat's fast path for one 64-bit word.
+
+    Bits 0-7 pick the layer, bit 8 the sign, bits 11-63 the abscissa; accepted
+    (98.5 % with 256 layers) means the point lies inside the layer's rectangle and the value is final.
+    """
+    i = bits & np.uint64(_ZMASK)
+    u = float(bits >> np.uint64(11)) * _INV_2_53
+    sign = 1.0 if (bits >> np.uint64(8)) & np.uint64(1) else -1.0
+    return sign * u * _ZX[i], u < _ZRATIO[i]
+
+
+@njit
+def slow_normal(s, bits):
+    """Finish a draw whose main-stream word ``bits`` missed the fast path, with the auxiliary stream."""
     while True:
-        bits = next_u64(s)
-        i = int(bits & np.uint64(127))
-        sign = 1.0 if (bits >> np.uint64(7)) & np.uint64(1) else -1.0
+        i = int(bits & np.uint64(_ZMASK))
+        sign = 1.0 if (bits >> np.uint64(8)) & np.uint64(1) else -1.0
         u = float(bits >> np.uint64(11)) * _INV_2_53
         if u < _ZRATIO[i]:
             return sign * u * _ZX[i]
@@ -75,14 +102,25 @@ def normal(s):
         if i == 0:
             # tail beyond r (Marsaglia's method)
             while True:
-                xt = -math.log(1.0 - uniform(s)) / _ZR
-                yt = -math.log(1.0 - uniform(s))
+                xt = -math.log(1.0 - uniform(s, AUX)) / _ZR
+                yt = -math.log(1.0 - uniform(s, AUX))
                 if 2.0 * yt > xt * xt:
                     return sign * (_ZR + xt)
         # wedge between x_{i+1} and x_i
-        y = _ZF[i] + uniform(s) * (_ZF[i + 1] - _ZF[i])
+        y = _ZF[i] + uniform(s, AUX) * (_ZF[i + 1] - _ZF[i])
         if y < math.exp(-0.5 * x * x):
             return sign * x
+        bits = next_u64(s, AUX)
+
+
+@njit(inline="always")
+def normal(s):
+    """One N(0, 1) variate from the 8-word state s (see the module docstring)."""
+    bits = next_u64(s)
+    z, ok = fast_normal(bits)
+    if ok:
+        return z
+    return slow_normal(s, bits)
 
 
 @njit

@@ -1,0 +1,817 @@
+"""Lock-step navigation of many draws on one truth: SIMD lanes over draws (numba).
+
+The algorithm is the one of ``kernels.ins.navigate`` (read its docstring for
+the strapdown equations, frames and units); this module runs it for a *tile*
+of ``LANES`` draws at once.  Every per-draw quantity lives in a flat array
+indexed ``[variable * LANES + lane]``, and each step of the navigation is one
+loop over the lanes with a compile-time trip count, so LLVM turns it into
+vector instructions (one draw per SIMD lane).  What keeps those loops
+vectorisable:
+
+* no libm call in the lane loops: the rotation-vector exponential, the
+  latitude's sine and cosine (carried as state and advanced by the tiny
+  per-epoch angle), the attitude-error logarithm and the Euler-angle errors use
+  series that are exact to rounding inside their ranges, with the ranges
+  checked per lane; a lane outside them (large errors, a diverging run) is
+  finished by the exact scalar code of ``kernels.ins``;
+* normals: the main-stream word and the ziggurat's fast path for all lanes at
+  once, six at a time; the 1.5 % of draws that miss it are finished lane by lane
+  from the lane's auxiliary stream (see ``kernels.rng``), so every draw gets
+  exactly the variates of the scalar generator;
+* everything the lane loops read or write lives in one buffer (and a uint64
+  view of it): the compiler proves the rows independent and needs no runtime
+  alias checks;
+* divergence: a stopped lane is masked (its statistics freeze), not branched
+  around.
+
+Each lane's arithmetic depends on nothing but its own draw, so a run's result
+does not depend on which tile or lane it lands in, on the thread count or on
+the chunking: batch results equal single-run results bit for bit (the single
+run is a tile too).  Against the scalar reference ``ins.navigate`` results
+agree to rounding (series vs libm; tests bound the difference).
+"""
+import math
+
+import numpy as np
+from numba import prange
+
+from .._jit import njit
+from .geo import nav_terms, radii, radii_sc
+from .ins import (EP_GM_A_PHI, EP_GM_A_SIG, EP_GM_G_PHI, EP_GM_G_SIG, EP_SIG_AW, EP_SIG_GW, NQ, Q_P3, S_FINAL,
+                  S_MAXABS, S_RMS, STATUS_DIVERGED, run_errors)
+from .rng import AUX, STATE_WORDS, fast_normal, normal, slow_normal
+from .rotation import euler_to_dcm, orthonormalize, platform_dcm
+
+LANES = 8              # draws per tile: AVX-512 holds 8 doubles (AVX2: two vectors of 4)
+
+# per-lane state W[var * LANES + lane]
+X_C = 0                # C_S2^n, row-major (9)
+X_V = 9                # velocity ENU (m/s) (3)
+X_VO = 12              # velocity at the previous epoch (3)
+X_P = 15               # lat, lon (rad), h (m) (3)
+X_PO = 18              # position at the previous epoch (3)
+X_SL = 21              # sin(lat), cos(lat) of X_P[0], advanced with the latitude
+X_CL = 22
+X_GMG = 23             # Gauss-Markov gyro bias (rad/s) (3)
+X_GMA = 26             # Gauss-Markov accel bias (m/s^2) (3)
+NX = 29
+
+# per-lane constants
+P_MG = NX + 0          # gyro matrix, row-major (9)
+P_MA = NX + 9          # accel matrix (9)
+P_BG = NX + 18         # gyro bias (rad/s) (3)
+P_BA = NX + 21         # accel bias (m/s^2) (3)
+P_SGW = NX + 24        # white-noise sigmas per sample (rad, m/s)
+P_SAW = NX + 25
+P_GPHI = NX + 26       # Gauss-Markov factors and drives
+P_APHI = NX + 27
+P_GDRV = NX + 28
+P_ADRV = NX + 29
+# normals of one epoch: per sample 6 white (gyro xyz, accel xyz) then 6 Gauss-Markov drives
+R_Z = NX + 30
+Z_PER_SAMPLE = 12
+NZ = 2 * Z_PER_SAMPLE
+R_CSB = R_Z + NZ       # C_S2^b from the encoders (9)
+R_EQ = R_CSB + 9       # errors of the epoch (NQ)
+R_OK = R_EQ + NQ       # 1: the series forms hold for this lane
+R_SSQ = R_OK + 1       # statistics accumulators (NQ each)
+R_MAXA = R_SSQ + NQ
+R_FIN = R_MAXA + NQ
+R_MAXS = R_FIN + NQ
+R_ACT = R_MAXS + NQ    # 1 while the run goes on, 0 once diverged
+R_NERR = R_ACT + 1     # error evaluations so far
+R_STAT = R_NERR + 1
+R_TSTOP = R_STAT + 1
+R_REJ = R_TSTOP + 1    # bit m set: normal m of the block missed the fast path
+# uint64 rows (through a uint64 view of the same buffer)
+R_S = R_REJ + 1        # main xoshiro256** stream, 4 words
+R_BITS = R_S + 4       # the main-stream words of the current block of six normals
+NW = R_BITS + 6
+_POW2 = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
+
+# shared truth of an error epoch, ET[n_ep, .]
+E_CBN = 0              # true C_b^n (9)
+E_SC = 9               # sin, cos of true pitch, roll, yaw (6)
+E_RNH = 15             # R_N + h, cos(lat), R_M + h at the true position
+E_COSLAT = 16
+E_RMH = 17
+E_CSB = 18             # C_S2^b from the (noise-free, possibly quantised) encoder angles (9)
+NET = 27
+
+ROTVEC_SERIES_MAX = 1.0     # |phi|^2 (rad^2) up to which the exponential series is exact to rounding
+SMALL_ERROR_MAX = 0.01      # tan^2 of an error angle up to which the atan series is exact to rounding
+RESYNC_EVERY = 1000         # epochs between re-orthonormalisation and exact sin/cos(lat)
+
+
+# reciprocals of the series denominators: a multiply is several times cheaper than a vector divide
+_R6, _R20, _R42, _R72, _R110, _R156, _R210, _R272 = (1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0, 1.0 / 110.0,
+                                                    1.0 / 156.0, 1.0 / 210.0, 1.0 / 272.0)
+_R24, _R30, _R56, _R90, _R132, _R182, _R240, _R306 = (1.0 / 24.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0, 1.0 / 132.0,
+                                                     1.0 / 182.0, 1.0 / 240.0, 1.0 / 306.0)
+_R12 = 1.0 / 12.0
+
+
+@njit(inline="always")
+def rodrigues_ab(t2):
+    """(sin t / t, (1 - cos t) / t^2) from t^2 by their Taylor series.
+
+    Truncation after t^16: the first omitted terms are t^18/19! and t^18/20!,
+    below 1e-17 for t^2 <= ROTVEC_SERIES_MAX = 1: exact to rounding there.
+    """
+    a = 1.0 - t2 * _R6 * (1.0 - t2 * _R20 * (1.0 - t2 * _R42 * (1.0 - t2 * _R72 * (
+        1.0 - t2 * _R110 * (1.0 - t2 * _R156 * (1.0 - t2 * _R210 * (1.0 - t2 * _R272)))))))
+    b = 0.5 - t2 * _R24 * (1.0 - t2 * _R30 * (1.0 - t2 * _R56 * (1.0 - t2 * _R90 * (
+        1.0 - t2 * _R132 * (1.0 - t2 * _R182 * (1.0 - t2 * _R240 * (1.0 - t2 * _R306)))))))
+    return a, b
+
+
+@njit(inline="always")
+def atan_over_x(r2):
+    """atan(r) / r from r^2 by its series; truncation r^18/19 < 1e-19 for r^2 <= SMALL_ERROR_MAX."""
+    return 1.0 - r2 * (1.0 / 3.0 - r2 * (1.0 / 5.0 - r2 * (1.0 / 7.0 - r2 * (1.0 / 9.0 - r2 * (
+        1.0 / 11.0 - r2 * (1.0 / 13.0 - r2 * (1.0 / 15.0 - r2 * (1.0 / 17.0))))))))
+
+
+@njit(inline="always")
+def rot_series(c, s, x):
+    """(cos(a + x), sin(a + x)) from (cos a, sin a) for |x| < 0.05 (truncation < 3e-20); no branch."""
+    x2 = x * x
+    cx = 1.0 - 0.5 * x2 * (1.0 - x2 * _R12 * (1.0 - x2 * _R30 * (1.0 - x2 * _R56)))
+    sx = x * (1.0 - x2 * _R6 * (1.0 - x2 * _R20 * (1.0 - x2 * _R42 * (1.0 - x2 * _R72))))
+    return c * cx - s * sx, s * cx + c * sx
+
+
+@njit(inline="always")
+def _rotl(x, k):
+    return (x << np.uint64(k)) | (x >> np.uint64(64 - k))
+
+
+@njit(inline="always")
+def lane_normals6(W, U, row, aux):
+    """W[(row + m) * LANES + lane], m = 0..5 = the next six N(0, 1) of each lane's stream.
+
+    The main-stream words and the ziggurat's fast path run for all lanes at once
+    (vectorised: W and U are the work buffer and its uint64 view, so the
+    compiler sees one object); the few draws that miss the fast path are then
+    finished lane by lane from the lane's auxiliary stream (aux[lane], 8 words
+    as rng's state), in draw order: the result is exactly ``rng.normal``'s.
+    """
+    L = LANES
+    for j in range(L):
+        s0 = U[(R_S + 0) * L + j]
+        s1 = U[(R_S + 1) * L + j]
+        s2 = U[(R_S + 2) * L + j]
+        s3 = U[(R_S + 3) * L + j]
+        missed = 0.0
+        for m in range(6):
+            r = _rotl(s1 * np.uint64(5), 7) * np.uint64(9)
+            t = s1 << np.uint64(17)
+            s2 ^= s0
+            s3 ^= s1
+            s1 ^= s2
+            s0 ^= s3
+            s2 ^= t
+            s3 = _rotl(s3, 45)
+            z, ok = fast_normal(r)
+            U[(R_BITS + m) * L + j] = r
+            W[(row + m) * L + j] = z
+            missed += 0.0 if ok else _POW2[m]
+        U[(R_S + 0) * L + j] = s0
+        U[(R_S + 1) * L + j] = s1
+        U[(R_S + 2) * L + j] = s2
+        U[(R_S + 3) * L + j] = s3
+        W[R_REJ * L + j] = missed
+    for j in range(L):
+        if W[R_REJ * L + j] != 0.0:
+            mask = int(W[R_REJ * L + j])
+            for m in range(6):
+                if (mask >> m) & 1:
+                    W[(row + m) * L + j] = slow_normal(aux[j], U[(R_BITS + m) * L + j])
+
+
+@njit(inline="always")
+def _load_tile(lane_draw, Mg, bg, Ma, ba, ep, rng_states, W, U, aux):
+    """Per-lane constants and noise states of a tile; padding lanes (-1) copy lane 0's draw."""
+    L = LANES
+    for j in range(L):
+        d = lane_draw[j] if lane_draw[j] >= 0 else lane_draw[0]
+        for r in range(3):
+            for c in range(3):
+                W[(P_MG + 3 * r + c) * L + j] = Mg[d, r, c]
+                W[(P_MA + 3 * r + c) * L + j] = Ma[d, r, c]
+            W[(P_BG + r) * L + j] = bg[d, r]
+            W[(P_BA + r) * L + j] = ba[d, r]
+        W[P_SGW * L + j] = ep[d, EP_SIG_GW]
+        W[P_SAW * L + j] = ep[d, EP_SIG_AW]
+        gphi = ep[d, EP_GM_G_PHI]
+        aphi = ep[d, EP_GM_A_PHI]
+        W[P_GPHI * L + j] = gphi
+        W[P_APHI * L + j] = aphi
+        W[P_GDRV * L + j] = ep[d, EP_GM_G_SIG] * math.sqrt(max(0.0, 1.0 - gphi * gphi))
+        W[P_ADRV * L + j] = ep[d, EP_GM_A_SIG] * math.sqrt(max(0.0, 1.0 - aphi * aphi))
+        for w in range(4):
+            U[(R_S + w) * L + j] = rng_states[d, w]
+            aux[j, AUX + w] = rng_states[d, AUX + w]
+
+
+@njit
+def error_epoch_truth(att, pos, enc_nav, enc_model, n, err_every, ts_every):
+    """ET[n_ep]: what the error evaluation after epoch n_ep needs of the truth (E_* layout).
+
+    The same for every draw, so computed once per setting instead of once per
+    tile; rows of epochs without an evaluation stay zero.  The epoch schedule
+    is the navigation's (two samples an epoch, a trailing single sample).
+    """
+    ET = np.zeros((n // 2 + 2, NET))
+    Cb = np.empty((3, 3))
+    Cs = np.empty((3, 3))
+    has_enc = enc_model[0] > 0.0 or enc_model[1] > 0.0
+    n_ep = 0
+    k = 0
+    while k < n:
+        k += 2 if k + 2 <= n else 1
+        n_ep += 1
+        if not (n_ep % err_every == 0 or k >= n or (ts_every > 0 and n_ep % ts_every == 0)):
+            continue
+        euler_to_dcm(att[k, 0], att[k, 1], att[k, 2], Cb)
+        a_m = enc_nav[k, 0]
+        b_m = enc_nav[k, 1]
+        if has_enc:
+            if enc_model[0] > 0.0:
+                a_m = enc_model[0] * math.floor(a_m / enc_model[0] + 0.5)
+            if enc_model[1] > 0.0:
+                b_m = enc_model[1] * math.floor(b_m / enc_model[1] + 0.5)
+        platform_dcm(a_m, b_m, Cs)
+        for r in range(3):
+            for c in range(3):
+                ET[n_ep, E_CBN + 3 * r + c] = Cb[r, c]
+                ET[n_ep, E_CSB + 3 * r + c] = Cs[r, c]
+        for i in range(3):
+            ET[n_ep, E_SC + 2 * i] = math.sin(att[k, i])
+            ET[n_ep, E_SC + 2 * i + 1] = math.cos(att[k, i])
+        rm_t, rn_t = radii(pos[k, 0])
+        ET[n_ep, E_RNH] = rn_t + pos[k, 2]
+        ET[n_ep, E_COSLAT] = math.cos(pos[k, 0])
+        ET[n_ep, E_RMH] = rm_t + pos[k, 2]
+    return ET
+
+
+@njit
+def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep, rng_states, enc_model,
+                  enc_rngs, div_bound_m, err_every, ts_every, ts_slot, ts_t, ts_e, ET, lane_draw, stats, status,
+                  t_stop, n_ts):
+    """Navigate the draws ``lane_draw`` (int64[LANES], -1 = padding) of one setting in lock-step.
+
+    Arguments as ``ins.navigate`` with a leading draw axis on the per-draw ones
+    (Mg, bg, Ma, ba, ep, rng_states, enc_rngs, stats, status, t_stop, n_ts);
+    rng_states and enc_rngs rows are advanced.  ET: ``error_epoch_truth``.  ts_slot[d] >= 0 selects the
+    time-series rows ts_t[slot], ts_e[slot] of draw d.  The noise flags
+    (white, Gauss-Markov) must be the same for every draw of the tile.
+    """
+    L = LANES
+    n = dth.shape[0]
+    # one buffer for everything the lane loops touch: the compiler then proves the
+    # rows independent (constant offsets into one object) and vectorises the loops
+    W = np.zeros(NW * L)
+    U = W.view(np.uint64)
+    for j in range(L):
+        W[R_ACT * L + j] = 1.0
+        W[R_TSTOP * L + j] = n * h
+    NTS = np.zeros(L, dtype=np.int64)
+    aux = np.zeros((L, STATE_WORDS), dtype=np.uint64)   # auxiliary streams (words AUX..AUX+3)
+    Cm = np.empty((3, 3))
+    Cbn_true = np.empty((3, 3))
+    Cbn_nav = np.empty((3, 3))
+    Csb = np.empty((3, 3))
+    S1 = np.empty((3, 3))
+    S2 = np.empty((3, 3))
+    Es = np.empty((3, 3))
+    Vs = np.empty(3)
+    Ps = np.empty(3)
+    es = np.empty(NQ)
+    eul = np.empty(3)
+
+    _load_tile(lane_draw, Mg, bg, Ma, ba, ep, rng_states, W, U, aux)
+    # encoder-noise streams: private copies, so a padding lane never advances a real draw's stream
+    ENC = np.zeros((L, STATE_WORDS), dtype=np.uint64)
+    for j in range(L):
+        for w in range(STATE_WORDS):
+            ENC[j, w] = enc_rngs[lane_draw[j] if lane_draw[j] >= 0 else lane_draw[0], w]
+    d0 = lane_draw[0]
+    has_white = ep[d0, EP_SIG_GW] > 0.0 or ep[d0, EP_SIG_AW] > 0.0
+    has_gm = ep[d0, EP_GM_G_SIG] > 0.0 or ep[d0, EP_GM_A_SIG] > 0.0
+    has_enc = enc_model[0] > 0.0 or enc_model[1] > 0.0 or enc_model[2] > 0.0 or enc_model[3] > 0.0
+    enc_noise = enc_model[2] > 0.0 or enc_model[3] > 0.0
+    tile_ts = False
+    for j in range(L):
+        if lane_draw[j] >= 0 and ts_slot[lane_draw[j]] >= 0:
+            tile_ts = True
+    if has_gm:
+        # stationary start, drawn first from each stream (as ins.init_gauss_markov)
+        lane_normals6(W, U, R_Z, aux)
+        for j in range(L):
+            gsig = ep[lane_draw[j] if lane_draw[j] >= 0 else d0, EP_GM_G_SIG]
+            asig = ep[lane_draw[j] if lane_draw[j] >= 0 else d0, EP_GM_A_SIG]
+            for i in range(3):
+                W[(X_GMG + i) * L + j] = gsig * W[(R_Z + i) * L + j]
+                W[(X_GMA + i) * L + j] = asig * W[(R_Z + 3 + i) * L + j]
+        for m in range(NZ * L):
+            W[R_Z * L + m] = 0.0
+
+    # initial state = truth, the same for every lane
+    euler_to_dcm(att[0, 0], att[0, 1], att[0, 2], Cbn_true)
+    platform_dcm(enc[0, 0], enc[0, 1], Csb)
+    for r in range(3):
+        for c in range(3):
+            Cm[r, c] = Cbn_true[r, 0] * Csb[0, c] + Cbn_true[r, 1] * Csb[1, c] + Cbn_true[r, 2] * Csb[2, c]
+    sl0 = math.sin(pos[0, 0])
+    cl0 = math.cos(pos[0, 0])
+    for j in range(L):
+        for r in range(3):
+            for c in range(3):
+                W[(X_C + 3 * r + c) * L + j] = Cm[r, c]
+            W[(X_V + r) * L + j] = vel[0, r]
+            W[(X_VO + r) * L + j] = vel[0, r]
+            W[(X_P + r) * L + j] = pos[0, r]
+            W[(X_PO + r) * L + j] = pos[0, r]
+        W[X_SL * L + j] = sl0
+        W[X_CL * L + j] = cl0
+    if ts_every > 0 and tile_ts:
+        for j in range(L):
+            d = lane_draw[j]
+            if d >= 0 and ts_slot[d] >= 0:
+                ts_t[ts_slot[d], 0] = 0.0
+                for q in range(NQ):
+                    ts_e[ts_slot[d], 0, q] = 0.0
+                NTS[j] = 1
+
+    c23 = 2.0 / 3.0
+    n_ep = 0
+    k = 0
+    while k < n:
+        step = 2 if k + 2 <= n else 1
+        two = step == 2
+        T = step * h
+        first_order = step == 1 or n_ep == 0
+        # --- noise of this epoch, in each stream's order: per sample white 6, then Gauss-Markov 6
+        # (constant rows at every call: a runtime row would hide from the compiler that the
+        # normals' rows never overlap the generator state, and the loop would stay scalar)
+        if has_white:
+            lane_normals6(W, U, R_Z, aux)
+        if has_gm:
+            lane_normals6(W, U, R_Z + 6, aux)
+        if two and has_white:
+            lane_normals6(W, U, R_Z + Z_PER_SAMPLE, aux)
+        if two and has_gm:
+            lane_normals6(W, U, R_Z + Z_PER_SAMPLE + 6, aux)
+        # ideal increments of the epoch, shared by all lanes
+        d1x, d1y, d1z = dth[k, 0], dth[k, 1], dth[k, 2]
+        u1x, u1y, u1z = dv[k, 0], dv[k, 1], dv[k, 2]
+        k2 = k + 1 if two else k
+        d2x, d2y, d2z = dth[k2, 0], dth[k2, 1], dth[k2, 2]
+        u2x, u2y, u2z = dv[k2, 0], dv[k2, 1], dv[k2, 2]
+
+        for j in range(L):
+            # --- measured increments (ins.measure_sample, sample 1 then 2)
+            g00 = W[(P_MG + 0) * L + j]
+            g01 = W[(P_MG + 1) * L + j]
+            g02 = W[(P_MG + 2) * L + j]
+            g10 = W[(P_MG + 3) * L + j]
+            g11 = W[(P_MG + 4) * L + j]
+            g12 = W[(P_MG + 5) * L + j]
+            g20 = W[(P_MG + 6) * L + j]
+            g21 = W[(P_MG + 7) * L + j]
+            g22 = W[(P_MG + 8) * L + j]
+            f00 = W[(P_MA + 0) * L + j]
+            f01 = W[(P_MA + 1) * L + j]
+            f02 = W[(P_MA + 2) * L + j]
+            f10 = W[(P_MA + 3) * L + j]
+            f11 = W[(P_MA + 4) * L + j]
+            f12 = W[(P_MA + 5) * L + j]
+            f20 = W[(P_MA + 6) * L + j]
+            f21 = W[(P_MA + 7) * L + j]
+            f22 = W[(P_MA + 8) * L + j]
+            bgx = W[(P_BG + 0) * L + j]
+            bgy = W[(P_BG + 1) * L + j]
+            bgz = W[(P_BG + 2) * L + j]
+            bax = W[(P_BA + 0) * L + j]
+            bay = W[(P_BA + 1) * L + j]
+            baz = W[(P_BA + 2) * L + j]
+            sgw = W[P_SGW * L + j]
+            saw = W[P_SAW * L + j]
+            gphi = W[P_GPHI * L + j]
+            aphi = W[P_APHI * L + j]
+            gdrv = W[P_GDRV * L + j]
+            adrv = W[P_ADRV * L + j]
+            mgx = W[(X_GMG + 0) * L + j]
+            mgy = W[(X_GMG + 1) * L + j]
+            mgz = W[(X_GMG + 2) * L + j]
+            max_ = W[(X_GMA + 0) * L + j]
+            may = W[(X_GMA + 1) * L + j]
+            maz = W[(X_GMA + 2) * L + j]
+
+            a1x = (g00 * d1x + g01 * d1y + g02 * d1z) + ((bgx + mgx) * h + sgw * W[(R_Z + 0) * L + j])
+            a1y = (g10 * d1x + g11 * d1y + g12 * d1z) + ((bgy + mgy) * h + sgw * W[(R_Z + 1) * L + j])
+            a1z = (g20 * d1x + g21 * d1y + g22 * d1z) + ((bgz + mgz) * h + sgw * W[(R_Z + 2) * L + j])
+            v1x = (f00 * u1x + f01 * u1y + f02 * u1z) + ((bax + max_) * h + saw * W[(R_Z + 3) * L + j])
+            v1y = (f10 * u1x + f11 * u1y + f12 * u1z) + ((bay + may) * h + saw * W[(R_Z + 4) * L + j])
+            v1z = (f20 * u1x + f21 * u1y + f22 * u1z) + ((baz + maz) * h + saw * W[(R_Z + 5) * L + j])
+            if has_gm:
+                mgx = gphi * mgx + gdrv * W[(R_Z + 6) * L + j]
+                mgy = gphi * mgy + gdrv * W[(R_Z + 7) * L + j]
+                mgz = gphi * mgz + gdrv * W[(R_Z + 8) * L + j]
+                max_ = aphi * max_ + adrv * W[(R_Z + 9) * L + j]
+                may = aphi * may + adrv * W[(R_Z + 10) * L + j]
+                maz = aphi * maz + adrv * W[(R_Z + 11) * L + j]
+            a2x = (g00 * d2x + g01 * d2y + g02 * d2z) + ((bgx + mgx) * h + sgw * W[(R_Z + 12) * L + j])
+            a2y = (g10 * d2x + g11 * d2y + g12 * d2z) + ((bgy + mgy) * h + sgw * W[(R_Z + 13) * L + j])
+            a2z = (g20 * d2x + g21 * d2y + g22 * d2z) + ((bgz + mgz) * h + sgw * W[(R_Z + 14) * L + j])
+            v2x = (f00 * u2x + f01 * u2y + f02 * u2z) + ((bax + max_) * h + saw * W[(R_Z + 15) * L + j])
+            v2y = (f10 * u2x + f11 * u2y + f12 * u2z) + ((bay + may) * h + saw * W[(R_Z + 16) * L + j])
+            v2z = (f20 * u2x + f21 * u2y + f22 * u2z) + ((baz + maz) * h + saw * W[(R_Z + 17) * L + j])
+            if has_gm and two:
+                mgx = gphi * mgx + gdrv * W[(R_Z + 18) * L + j]
+                mgy = gphi * mgy + gdrv * W[(R_Z + 19) * L + j]
+                mgz = gphi * mgz + gdrv * W[(R_Z + 20) * L + j]
+                max_ = aphi * max_ + adrv * W[(R_Z + 21) * L + j]
+                may = aphi * may + adrv * W[(R_Z + 22) * L + j]
+                maz = aphi * maz + adrv * W[(R_Z + 23) * L + j]
+            if not two:
+                a2x = 0.0
+                a2y = 0.0
+                a2z = 0.0
+                v2x = 0.0
+                v2y = 0.0
+                v2z = 0.0
+            W[(X_GMG + 0) * L + j] = mgx
+            W[(X_GMG + 1) * L + j] = mgy
+            W[(X_GMG + 2) * L + j] = mgz
+            W[(X_GMA + 0) * L + j] = max_
+            W[(X_GMA + 1) * L + j] = may
+            W[(X_GMA + 2) * L + j] = maz
+
+            # --- rotation vector and velocity increment in S2(k-2)
+            ax = a1x + a2x
+            ay = a1y + a2y
+            az = a1z + a2z
+            vx = v1x + v2x
+            vy = v1y + v2y
+            vz = v1z + v2z
+            px = ax + c23 * (a1y * a2z - a1z * a2y)
+            py = ay + c23 * (a1z * a2x - a1x * a2z)
+            pz = az + c23 * (a1x * a2y - a1y * a2x)
+            cx = ay * vz - az * vy
+            cy = az * vx - ax * vz
+            cz = ax * vy - ay * vx
+            ccx = ay * cz - az * cy
+            ccy = az * cx - ax * cz
+            ccz = ax * cy - ay * cx
+            sx = (a1y * v2z - a1z * v2y) + (v1y * a2z - v1z * a2y)
+            sy = (a1z * v2x - a1x * v2z) + (v1z * a2x - v1x * a2z)
+            sz = (a1x * v2y - a1y * v2x) + (v1x * a2y - v1y * a2x)
+            dsx = vx + 0.5 * cx + c23 * sx + ccx * _R6
+            dsy = vy + 0.5 * cy + c23 * sy + ccy * _R6
+            dsz = vz + 0.5 * cz + c23 * sz + ccz * _R6
+
+            # --- mid-point state
+            VE = W[(X_V + 0) * L + j]
+            VN = W[(X_V + 1) * L + j]
+            VU = W[(X_V + 2) * L + j]
+            OE = W[(X_VO + 0) * L + j]
+            ON = W[(X_VO + 1) * L + j]
+            OU = W[(X_VO + 2) * L + j]
+            P0 = W[(X_P + 0) * L + j]
+            P1 = W[(X_P + 1) * L + j]
+            P2 = W[(X_P + 2) * L + j]
+            Q0 = W[(X_PO + 0) * L + j]
+            Q2 = W[(X_PO + 2) * L + j]
+            sl = W[X_SL * L + j]
+            cl = W[X_CL * L + j]
+            vEm = 1.5 * VE - 0.5 * OE
+            vNm = 1.5 * VN - 0.5 * ON
+            vUm = 1.5 * VU - 0.5 * OU
+            latm = 1.5 * P0 - 0.5 * Q0
+            hm = 1.5 * P2 - 0.5 * Q2
+            if first_order:
+                vEm = VE
+                vNm = VN
+                vUm = VU
+                latm = P0
+                hm = P2
+            clm, slm = rot_series(cl, sl, latm - P0)
+            rm, rn, g, ie1, ie2, en0, en1, en2 = nav_terms(slm, clm, hm, vEm, vNm, model)
+            zx = (0.0 + en0) * T
+            zy = (ie1 + en1) * T
+            zz = (ie2 + en2) * T
+
+            # --- velocity
+            c00 = W[(X_C + 0) * L + j]
+            c01 = W[(X_C + 1) * L + j]
+            c02 = W[(X_C + 2) * L + j]
+            c10 = W[(X_C + 3) * L + j]
+            c11 = W[(X_C + 4) * L + j]
+            c12 = W[(X_C + 5) * L + j]
+            c20 = W[(X_C + 6) * L + j]
+            c21 = W[(X_C + 7) * L + j]
+            c22 = W[(X_C + 8) * L + j]
+            dnx = c00 * dsx + c01 * dsy + c02 * dsz
+            dny = c10 * dsx + c11 * dsy + c12 * dsz
+            dnz = c20 * dsx + c21 * dsy + c22 * dsz
+            ex = dnx - 0.5 * (zy * dnz - zz * dny)
+            ey = dny - 0.5 * (zz * dnx - zx * dnz)
+            ez = dnz - 0.5 * (zx * dny - zy * dnx)
+            wx = 2.0 * 0.0 + en0
+            wy = 2.0 * ie1 + en1
+            wz = 2.0 * ie2 + en2
+            nVE = VE + ex - (wy * vUm - wz * vNm) * T
+            nVN = VN + ey - (wz * vEm - wx * vUm) * T
+            nVU = VU + ez - (wx * vNm - wy * vEm) * T - g * T
+
+            # --- attitude: C <- exp(-[zeta x]) C exp([phi x])
+            t2 = px * px + py * py + pz * pz
+            ra, rb = rodrigues_ab(t2)
+            r00 = 1.0 - rb * (py * py + pz * pz)
+            r11 = 1.0 - rb * (px * px + pz * pz)
+            r22 = 1.0 - rb * (px * px + py * py)
+            r01 = -ra * pz + rb * px * py
+            r10 = ra * pz + rb * px * py
+            r02 = ra * py + rb * px * pz
+            r20 = -ra * py + rb * px * pz
+            r12 = -ra * px + rb * py * pz
+            r21 = ra * px + rb * py * pz
+            q00 = c00 * r00 + c01 * r10 + c02 * r20
+            q01 = c00 * r01 + c01 * r11 + c02 * r21
+            q02 = c00 * r02 + c01 * r12 + c02 * r22
+            q10 = c10 * r00 + c11 * r10 + c12 * r20
+            q11 = c10 * r01 + c11 * r11 + c12 * r21
+            q12 = c10 * r02 + c11 * r12 + c12 * r22
+            q20 = c20 * r00 + c21 * r10 + c22 * r20
+            q21 = c20 * r01 + c21 * r11 + c22 * r21
+            q22 = c20 * r02 + c21 * r12 + c22 * r22
+            nx = -zx
+            ny = -zy
+            nz = -zz
+            # |zeta| = (Earth + transport rate) T < 1e-5 rad: two terms are exact to rounding
+            t2 = nx * nx + ny * ny + nz * nz
+            ra = 1.0 - t2 * _R6
+            rb = 0.5 - t2 * _R24
+            r00 = 1.0 - rb * (ny * ny + nz * nz)
+            r11 = 1.0 - rb * (nx * nx + nz * nz)
+            r22 = 1.0 - rb * (nx * nx + ny * ny)
+            r01 = -ra * nz + rb * nx * ny
+            r10 = ra * nz + rb * nx * ny
+            r02 = ra * ny + rb * nx * nz
+            r20 = -ra * ny + rb * nx * nz
+            r12 = -ra * nx + rb * ny * nz
+            r21 = ra * nx + rb * ny * nz
+            W[(X_C + 0) * L + j] = r00 * q00 + r01 * q10 + r02 * q20
+            W[(X_C + 1) * L + j] = r00 * q01 + r01 * q11 + r02 * q21
+            W[(X_C + 2) * L + j] = r00 * q02 + r01 * q12 + r02 * q22
+            W[(X_C + 3) * L + j] = r10 * q00 + r11 * q10 + r12 * q20
+            W[(X_C + 4) * L + j] = r10 * q01 + r11 * q11 + r12 * q21
+            W[(X_C + 5) * L + j] = r10 * q02 + r11 * q12 + r12 * q22
+            W[(X_C + 6) * L + j] = r20 * q00 + r21 * q10 + r22 * q20
+            W[(X_C + 7) * L + j] = r20 * q01 + r21 * q11 + r22 * q21
+            W[(X_C + 8) * L + j] = r20 * q02 + r21 * q12 + r22 * q22
+
+            # --- position (trapezoidal, mid-point radii)
+            nP2 = P2 + 0.5 * (VU + nVU) * T
+            hbar = 0.5 * (P2 + nP2)
+            nP0 = P0 + 0.5 * (VN + nVN) * T / (rm + hbar)
+            clb, slb = rot_series(clm, slm, 0.5 * (P0 + nP0) - latm)
+            rmb, rnb = radii_sc(slb)
+            nP1 = P1 + 0.5 * (VE + nVE) * T / ((rnb + hbar) * clb)
+            ncl, nsl = rot_series(clm, slm, nP0 - latm)
+
+            W[(X_VO + 0) * L + j] = VE
+            W[(X_VO + 1) * L + j] = VN
+            W[(X_VO + 2) * L + j] = VU
+            W[(X_PO + 0) * L + j] = P0
+            W[(X_PO + 1) * L + j] = P1
+            W[(X_PO + 2) * L + j] = P2
+            W[(X_V + 0) * L + j] = nVE
+            W[(X_V + 1) * L + j] = nVN
+            W[(X_V + 2) * L + j] = nVU
+            W[(X_P + 0) * L + j] = nP0
+            W[(X_P + 1) * L + j] = nP1
+            W[(X_P + 2) * L + j] = nP2
+            W[X_SL * L + j] = nsl
+            W[X_CL * L + j] = ncl
+
+        k += step
+        n_ep += 1
+        if n_ep % RESYNC_EVERY == 0:
+            # rare, scalar: re-orthonormalise C and take sin/cos(lat) afresh (bounds their drift)
+            for j in range(L):
+                for r in range(3):
+                    for c in range(3):
+                        Cm[r, c] = W[(X_C + 3 * r + c) * L + j]
+                orthonormalize(Cm, S1, S2)
+                for r in range(3):
+                    for c in range(3):
+                        W[(X_C + 3 * r + c) * L + j] = Cm[r, c]
+                W[X_SL * L + j] = math.sin(W[X_P * L + j])
+                W[X_CL * L + j] = math.cos(W[X_P * L + j])
+
+        err_due = n_ep % err_every == 0 or k >= n
+        ts_due = ts_every > 0 and tile_ts and n_ep % ts_every == 0
+        if not (err_due or ts_due):
+            continue
+
+        # --- errors at epoch k: shared truth, then all lanes, then the lanes outside the series ranges
+        for r in range(3):
+            for c in range(3):
+                Cbn_true[r, c] = ET[n_ep, E_CBN + 3 * r + c]
+        if not enc_noise:
+            for j in range(L):
+                for m in range(9):
+                    W[(R_CSB + m) * L + j] = ET[n_ep, E_CSB + m]
+        else:
+            for j in range(L):
+                a_m = enc_nav[k, 0]
+                b_m = enc_nav[k, 1]
+                a_m += enc_model[2] * normal(ENC[j])
+                b_m += enc_model[3] * normal(ENC[j])
+                if enc_model[0] > 0.0:
+                    a_m = enc_model[0] * math.floor(a_m / enc_model[0] + 0.5)
+                if enc_model[1] > 0.0:
+                    b_m = enc_model[1] * math.floor(b_m / enc_model[1] + 0.5)
+                platform_dcm(a_m, b_m, Csb)
+                for r in range(3):
+                    for c in range(3):
+                        W[(R_CSB + 3 * r + c) * L + j] = Csb[r, c]
+        t00, t01, t02 = Cbn_true[0, 0], Cbn_true[0, 1], Cbn_true[0, 2]
+        t10, t11, t12 = Cbn_true[1, 0], Cbn_true[1, 1], Cbn_true[1, 2]
+        t20, t21, t22 = Cbn_true[2, 0], Cbn_true[2, 1], Cbn_true[2, 2]
+        sth, cth = ET[n_ep, E_SC + 0], ET[n_ep, E_SC + 1]
+        sga, cga = ET[n_ep, E_SC + 2], ET[n_ep, E_SC + 3]
+        sps, cps = ET[n_ep, E_SC + 4], ET[n_ep, E_SC + 5]
+        vtE, vtN, vtU = vel[k, 0], vel[k, 1], vel[k, 2]
+        lat_t, lon_t, h_t = pos[k, 0], pos[k, 1], pos[k, 2]
+        rnh = ET[n_ep, E_RNH]
+        coslat = ET[n_ep, E_COSLAT]
+        rmh = ET[n_ep, E_RMH]
+        for j in range(L):
+            c00 = W[(X_C + 0) * L + j]
+            c01 = W[(X_C + 1) * L + j]
+            c02 = W[(X_C + 2) * L + j]
+            c10 = W[(X_C + 3) * L + j]
+            c11 = W[(X_C + 4) * L + j]
+            c12 = W[(X_C + 5) * L + j]
+            c20 = W[(X_C + 6) * L + j]
+            c21 = W[(X_C + 7) * L + j]
+            c22 = W[(X_C + 8) * L + j]
+            s00 = W[(R_CSB + 0) * L + j]
+            s01 = W[(R_CSB + 1) * L + j]
+            s02 = W[(R_CSB + 2) * L + j]
+            s10 = W[(R_CSB + 3) * L + j]
+            s11 = W[(R_CSB + 4) * L + j]
+            s12 = W[(R_CSB + 5) * L + j]
+            s20 = W[(R_CSB + 6) * L + j]
+            s21 = W[(R_CSB + 7) * L + j]
+            s22 = W[(R_CSB + 8) * L + j]
+            # C_b^n computed = C_S2^n (C_S2^b)^T
+            b00 = c00 * s00 + c01 * s01 + c02 * s02
+            b01 = c00 * s10 + c01 * s11 + c02 * s12
+            b02 = c00 * s20 + c01 * s21 + c02 * s22
+            b10 = c10 * s00 + c11 * s01 + c12 * s02
+            b11 = c10 * s10 + c11 * s11 + c12 * s12
+            b12 = c10 * s20 + c11 * s21 + c12 * s22
+            b20 = c20 * s00 + c21 * s01 + c22 * s02
+            b21 = c20 * s10 + c21 * s11 + c22 * s12
+            b22 = c20 * s20 + c21 * s21 + c22 * s22
+            # E = C_nav C_true^T = exp([psi x]), phi = -psi; psi = atan2(s, c)/s * axis-vector
+            e00 = b00 * t00 + b01 * t01 + b02 * t02
+            e11 = b10 * t10 + b11 * t11 + b12 * t12
+            e22 = b20 * t20 + b21 * t21 + b22 * t22
+            e01 = b00 * t10 + b01 * t11 + b02 * t12
+            e02 = b00 * t20 + b01 * t21 + b02 * t22
+            e10 = b10 * t00 + b11 * t01 + b12 * t02
+            e12 = b10 * t20 + b11 * t21 + b12 * t22
+            e20 = b20 * t00 + b21 * t01 + b22 * t02
+            e21 = b20 * t10 + b21 * t11 + b22 * t12
+            ca = 0.5 * (e00 + e11 + e22 - 1.0)
+            wvx = 0.5 * (e21 - e12)
+            wvy = 0.5 * (e02 - e20)
+            wvz = 0.5 * (e10 - e01)
+            r2 = (wvx * wvx + wvy * wvy + wvz * wvz) / (ca * ca)
+            f = atan_over_x(r2) / ca
+            ok = (ca > 0.0) & (r2 < SMALL_ERROR_MAX)
+            W[(R_EQ + 0) * L + j] = -(f * wvx)
+            W[(R_EQ + 1) * L + j] = -(f * wvy)
+            W[(R_EQ + 2) * L + j] = -(f * wvz)
+            # Euler errors as the angles of the differences (wrapped by construction)
+            sp = b21
+            cpn = math.sqrt((1.0 - sp) * (1.0 + sp))
+            ys = sp * cth - cpn * sth
+            xs = cpn * cth + sp * sth
+            r2 = (ys / xs) * (ys / xs)
+            ok = ok & (xs > 0.0) & (r2 < SMALL_ERROR_MAX)
+            W[(R_EQ + 3) * L + j] = (ys / xs) * atan_over_x(r2)
+            yr = -b20
+            xr = b22
+            ys = yr * cga - xr * sga
+            xs = xr * cga + yr * sga
+            r2 = (ys / xs) * (ys / xs)
+            ok = ok & (xs > 0.0) & (r2 < SMALL_ERROR_MAX)
+            W[(R_EQ + 4) * L + j] = (ys / xs) * atan_over_x(r2)
+            yr = -b01
+            xr = b11
+            ys = yr * cps - xr * sps
+            xs = xr * cps + yr * sps
+            r2 = (ys / xs) * (ys / xs)
+            ok = ok & (xs > 0.0) & (r2 < SMALL_ERROR_MAX)
+            W[(R_EQ + 5) * L + j] = (ys / xs) * atan_over_x(r2)
+            W[R_OK * L + j] = 1.0 if ok else 0.0
+            dvE = W[(X_V + 0) * L + j] - vtE
+            dvN = W[(X_V + 1) * L + j] - vtN
+            dvU = W[(X_V + 2) * L + j] - vtU
+            W[(R_EQ + 6) * L + j] = dvE
+            W[(R_EQ + 7) * L + j] = dvN
+            W[(R_EQ + 8) * L + j] = dvU
+            W[(R_EQ + 9) * L + j] = math.sqrt(dvE * dvE + dvN * dvN + dvU * dvU)
+            dpE = (W[(X_P + 1) * L + j] - lon_t) * rnh * coslat
+            dpN = (W[(X_P + 0) * L + j] - lat_t) * rmh
+            dpU = W[(X_P + 2) * L + j] - h_t
+            W[(R_EQ + 10) * L + j] = dpE
+            W[(R_EQ + 11) * L + j] = dpN
+            W[(R_EQ + 12) * L + j] = dpU
+            W[(R_EQ + 13) * L + j] = math.sqrt(dpE * dpE + dpN * dpN)
+            W[(R_EQ + 14) * L + j] = math.sqrt(dpE * dpE + dpN * dpN + dpU * dpU)
+        for j in range(L):
+            if W[R_OK * L + j] == 0.0 and W[R_ACT * L + j] != 0.0:
+                # outside the series ranges (large errors, non-finite state): the exact scalar forms
+                for r in range(3):
+                    for c in range(3):
+                        Cm[r, c] = W[(X_C + 3 * r + c) * L + j]
+                        Csb[r, c] = W[(R_CSB + 3 * r + c) * L + j]
+                for r in range(3):
+                    for c in range(3):
+                        Cbn_nav[r, c] = Cm[r, 0] * Csb[c, 0] + Cm[r, 1] * Csb[c, 1] + Cm[r, 2] * Csb[c, 2]
+                    Vs[r] = W[(X_V + r) * L + j]
+                    Ps[r] = W[(X_P + r) * L + j]
+                run_errors(Cbn_true, Cbn_nav, att[k], vel[k], pos[k], Vs, Ps, es, Es, eul)
+                for q in range(NQ):
+                    W[(R_EQ + q) * L + j] = es[q]
+        if ts_due:
+            for j in range(L):
+                d = lane_draw[j]
+                if d >= 0 and W[R_ACT * L + j] != 0.0 and ts_slot[d] >= 0 and NTS[j] < ts_t.shape[1]:
+                    ts_t[ts_slot[d], NTS[j]] = k * h
+                    for q in range(NQ):
+                        ts_e[ts_slot[d], NTS[j], q] = W[(R_EQ + q) * L + j]
+                    NTS[j] += 1
+        if not err_due:
+            continue
+        n_active = 0.0
+        for j in range(L):
+            act = W[R_ACT * L + j] != 0.0
+            first = W[R_NERR * L + j] == 0.0
+            W[R_NERR * L + j] += 1.0 if act else 0.0
+            bad = False
+            for q in range(NQ):
+                x = W[(R_EQ + q) * L + j]
+                ax_ = abs(x)
+                new_max = act & ((ax_ > W[(R_MAXA + q) * L + j]) | first)
+                W[(R_SSQ + q) * L + j] += x * x if act else 0.0
+                W[(R_MAXA + q) * L + j] = ax_ if new_max else W[(R_MAXA + q) * L + j]
+                W[(R_MAXS + q) * L + j] = x if new_max else W[(R_MAXS + q) * L + j]
+                W[(R_FIN + q) * L + j] = x if act else W[(R_FIN + q) * L + j]
+                bad = bad | (not math.isfinite(x))
+            bad = act & (bad | (W[(R_EQ + Q_P3) * L + j] > div_bound_m))
+            W[R_STAT * L + j] = float(STATUS_DIVERGED) if bad else W[R_STAT * L + j]
+            W[R_TSTOP * L + j] = k * h if bad else W[R_TSTOP * L + j]
+            W[R_ACT * L + j] = 0.0 if bad else W[R_ACT * L + j]
+            n_active += W[R_ACT * L + j]
+        if n_active == 0.0:
+            break
+
+    for j in range(L):
+        d = lane_draw[j]
+        if d < 0:
+            continue
+        for q in range(NQ):
+            stats[d, q, S_FINAL] = W[(R_FIN + q) * L + j]
+            stats[d, q, S_MAXABS] = W[(R_MAXS + q) * L + j]
+            nerr = W[R_NERR * L + j]
+            stats[d, q, S_RMS] = math.sqrt(W[(R_SSQ + q) * L + j] / nerr) if nerr > 0.0 else 0.0
+        status[d] = int(W[R_STAT * L + j])
+        t_stop[d] = W[R_TSTOP * L + j]
+        n_ts[d] = NTS[j]
+        for w in range(4):
+            rng_states[d, w] = U[(R_S + w) * L + j]
+            rng_states[d, AUX + w] = aux[j, AUX + w]
+        for w in range(STATE_WORDS):
+            enc_rngs[d, w] = ENC[j, w]
+
+
+@njit(parallel=True)
+def navigate_tiles(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep, rng_states, enc_model,
+                   enc_rngs, div_bound_m, err_every, ts_every, ts_slot, ts_t, ts_e, tiles, stats, status, t_stop,
+                   n_ts):
+    """All tiles (rows of ``tiles``: int64[n_tiles, LANES] draw indices, -1 = padding) in parallel."""
+    ET = error_epoch_truth(att, pos, enc_nav, enc_model, dth.shape[0], err_every, ts_every)
+    for t in prange(tiles.shape[0]):
+        navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep, rng_states, enc_model,
+                      enc_rngs, div_bound_m, err_every, ts_every, ts_slot, ts_t, ts_e, ET, tiles[t], stats, status,
+                      t_stop, n_ts)
