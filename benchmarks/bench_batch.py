@@ -30,6 +30,7 @@ def main():
     import numba
 
     from crmsim import batch, config, plan, run
+    from crmsim.kernels import lanes
 
     cfg = config.validate_config({
         "seed": 1, "imu_models": {"t1": {"spec": "paper_table1", "distribution": "normal"}},
@@ -38,7 +39,7 @@ def main():
                              "schemes": [{"scheme": "sins"}, {"scheme": "srm", "omega_r1_dps": [60]},
                                          {"scheme": "crm", "omega_r1_dps": [60], "k": [2, 3]}]}}})
     table = plan.expand_config(cfg)
-    print(f"load average {os.getloadavg()[0]:.2f}; {len(table)} runs; numba threads available {numba.config.NUMBA_NUM_THREADS}")
+    print(f"load average {os.getloadavg()[0]:.2f}; {len(table)} runs; lanes per tile {lanes.LANES}; numba threads available {numba.config.NUMBA_NUM_THREADS}")
     # truth once per setting (what every chunk pays once)
     t0 = time.perf_counter()
     truths = {}
@@ -48,6 +49,24 @@ def main():
     run_samples = int(sum(len(g) * truths[k].n for k, g in table.groupby(["trajectory", "scheme", "omega_r2_dps"])))
     print(f"truth for {len(truths)} settings: {t_truth:.2f} s")
     opts = batch.options_from_config(cfg)
+    # the navigation kernel alone (truth prepared): what the <= 20 ns target is about
+    from crmsim import imu
+    spec = batch._spec_for(cfg["imu_models"], "t1")
+    draws = [imu.draw_imu(spec, 1, d) for d in range(args.draws)]
+    kernel = {}
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        run.navigate_draws(next(iter(truths.values())), draws[:2])      # warm-up (JIT load)
+        ts = []
+        for _ in range(args.reps):
+            a = time.perf_counter()
+            for tr in truths.values():
+                run.navigate_draws(tr, draws)
+            ts.append(time.perf_counter() - a)
+        kernel[threads] = statistics.median(ts)
+        print(f"navigation kernel, {threads} thread(s): {kernel[threads]:.2f} s median of {args.reps} -> "
+              f"{1e9 * kernel[threads] * threads / run_samples:.1f} ns per run-sample per core")
+    print(f"navigation kernel 2-thread speed-up: {kernel[1] / kernel[2]:.2f}x")
     timings = {}
     for threads in (1, 2):
         opts.threads = threads
@@ -58,13 +77,12 @@ def main():
             batch.run(table, opts)
             ts.append(time.perf_counter() - a)
         timings[threads] = statistics.median(ts)
-        print(f"{threads} thread(s): {timings[threads]:.2f} s median of {args.reps} -> "
-              f"{1e9 * timings[threads] * threads / run_samples:.1f} ns per run-sample per core, "
+        print(f"batch.run (truth + navigation + tables), {threads} thread(s): {timings[threads]:.2f} s median of "
+              f"{args.reps} -> {1e9 * timings[threads] * threads / run_samples:.1f} ns per run-sample per core, "
               f"{run_samples / timings[threads] / 1e6:.1f} M run-samples/s")
-    print(f"2-thread speed-up: {timings[1] / timings[2]:.2f}x (includes the per-setting truth)")
+    print(f"batch.run 2-thread speed-up: {timings[1] / timings[2]:.2f}x (truths built on threads too)")
     # single-run path on the same runs (a few of them)
-    from crmsim import imu, platform, trajectory
-    spec = batch._spec_for(cfg["imu_models"], "t1")
+    from crmsim import platform, trajectory
     sample = table.sample(8, random_state=0)
     ts = []
     for _, r in sample.iterrows():
@@ -83,7 +101,7 @@ def main():
                 "studies": {{"o": {{"trajectories": ["stationary"], "duration_s": {{"stationary": 0.01}},
                 "imu_models": ["t1"], "draws": 1, "schemes": [{{"scheme": "crm", "omega_r1_dps": [60], "k": [2]}}]}}}}}})
             p = plan.assign_chunks(plan.expand_config(cfg), 1e9)
-            batch.run_chunk_to_files(p, 0, batch.options_from_config(cfg, threads=1), {d!r})
+            batch.run_chunk_to_files(p, p.chunk.iloc[0], batch.options_from_config(cfg, threads=1), {d!r})
         """)
         subprocess.run([sys.executable, "-c", code], check=True)  # warm the cache
         over = []

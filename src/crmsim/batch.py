@@ -67,6 +67,29 @@ def _setting_truth(row):
     return build_truth(load_trajectory(row.trajectory), sch, row.rate_hz, dur, row.earth)
 
 
+def _settings_with_truth(table: pd.DataFrame, threads: int):
+    """(rows, truth) per setting of the table, the truths built ``threads`` at a time.
+
+    The truth kernels release the GIL, so building them on threads keeps every
+    core busy through the serial part of a chunk; a few settings at a time bound
+    the memory (a truth of 60 s at 1 kHz is ~8 MB).
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    groups = [table.iloc[np.sort(idx)] for idx in
+              table.groupby(SETTING_COLUMNS, sort=False, dropna=False).indices.values()]
+    threads = max(1, int(threads))
+    if threads == 1 or len(groups) == 1:
+        for rows in groups:
+            yield rows, _setting_truth(rows.iloc[0])
+        return
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        for i in range(0, len(groups), threads):
+            batch_rows = groups[i:i + threads]
+            for rows, truth in zip(batch_rows, pool.map(lambda r: _setting_truth(r.iloc[0]), batch_rows)):
+                yield rows, truth
+
+
 def run(table: pd.DataFrame, options: BatchOptions, progress=None):
     """Simulate every run of ``table`` (plan rows); return (results DataFrame, time-series DataFrame).
 
@@ -83,10 +106,7 @@ def run(table: pd.DataFrame, options: BatchOptions, progress=None):
     specs = {m: _spec_for(options.imu_models, m) for m in table.imu_model.unique()}
     out_frames = []
     ts_frames = []
-    for _, idx in table.groupby(SETTING_COLUMNS, sort=False, dropna=False).indices.items():
-        rows = table.iloc[np.sort(idx)]
-        first = rows.iloc[0]
-        truth = _setting_truth(first)
+    for rows, truth in _settings_with_truth(table, numba.get_num_threads()):
         D = len(rows)
         draws = [draw_imu(specs[m], int(s), int(d)) for m, s, d in zip(rows.imu_model, rows.seed, rows.draw)]
         ts_mask = rows.timeseries.to_numpy(bool)

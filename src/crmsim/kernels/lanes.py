@@ -84,7 +84,8 @@ R_STAT = R_NERR + 1
 R_TSTOP = R_STAT + 1
 R_REJ = R_TSTOP + 1    # bit m set: normal m of the block missed the fast path
 # uint64 rows (through a uint64 view of the same buffer)
-R_S = R_REJ + 1        # main xoshiro256** stream, 4 words
+R_BAD = R_REJ + 1      # non-finite errors at this evaluation
+R_S = R_BAD + 1        # main xoshiro256** stream, 4 words
 R_BITS = R_S + 4       # the main-stream words of the current block of six normals
 NW = R_BITS + 6
 _POW2 = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
@@ -190,6 +191,20 @@ def lane_normals6(W, U, row, aux):
 
 
 @njit(inline="always")
+def _stat_update(W, q, j, act, first):
+    """Fold error q of lane j into its statistics (if the lane is active); 1.0 if the error is not finite."""
+    L = LANES
+    x = W[(R_EQ + q) * L + j]
+    ax_ = abs(x)
+    new_max = act & ((ax_ > W[(R_MAXA + q) * L + j]) | first)
+    W[(R_SSQ + q) * L + j] += x * x if act else 0.0
+    W[(R_MAXA + q) * L + j] = ax_ if new_max else W[(R_MAXA + q) * L + j]
+    W[(R_MAXS + q) * L + j] = x if new_max else W[(R_MAXS + q) * L + j]
+    W[(R_FIN + q) * L + j] = x if act else W[(R_FIN + q) * L + j]
+    return 0.0 if x - x == 0.0 else 1.0        # x - x is 0 exactly when x is finite
+
+
+@njit(inline="always")
 def _load_tile(lane_draw, Mg, bg, Ma, ba, ep, rng_states, W, U, aux):
     """Per-lane constants and noise states of a tile; padding lanes (-1) copy lane 0's draw."""
     L = LANES
@@ -269,6 +284,7 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
     (white, Gauss-Markov) must be the same for every draw of the tile.
     """
     L = LANES
+    nl = lane_draw.shape[0]
     n = dth.shape[0]
     # one buffer for everything the lane loops touch: the compiler then proves the
     # rows independent (constant offsets into one object) and vectorises the loops
@@ -763,27 +779,37 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
                     NTS[j] += 1
         if not err_due:
             continue
-        n_active = 0.0
-        for j in range(L):
+        # statistics, branch-free and with constant rows (one call per quantity), so that the lane
+        # loop is vectorised like the others
+        for j in range(nl):
             act = W[R_ACT * L + j] != 0.0
             first = W[R_NERR * L + j] == 0.0
             W[R_NERR * L + j] += 1.0 if act else 0.0
-            bad = False
-            for q in range(NQ):
-                x = W[(R_EQ + q) * L + j]
-                ax_ = abs(x)
-                new_max = act & ((ax_ > W[(R_MAXA + q) * L + j]) | first)
-                W[(R_SSQ + q) * L + j] += x * x if act else 0.0
-                W[(R_MAXA + q) * L + j] = ax_ if new_max else W[(R_MAXA + q) * L + j]
-                W[(R_MAXS + q) * L + j] = x if new_max else W[(R_MAXS + q) * L + j]
-                W[(R_FIN + q) * L + j] = x if act else W[(R_FIN + q) * L + j]
-                bad = bad | (not math.isfinite(x))
-            bad = act & (bad | (W[(R_EQ + Q_P3) * L + j] > div_bound_m))
+            n_bad = _stat_update(W, 0, j, act, first)
+            n_bad += _stat_update(W, 1, j, act, first)
+            n_bad += _stat_update(W, 2, j, act, first)
+            n_bad += _stat_update(W, 3, j, act, first)
+            n_bad += _stat_update(W, 4, j, act, first)
+            n_bad += _stat_update(W, 5, j, act, first)
+            n_bad += _stat_update(W, 6, j, act, first)
+            n_bad += _stat_update(W, 7, j, act, first)
+            n_bad += _stat_update(W, 8, j, act, first)
+            n_bad += _stat_update(W, 9, j, act, first)
+            n_bad += _stat_update(W, 10, j, act, first)
+            n_bad += _stat_update(W, 11, j, act, first)
+            n_bad += _stat_update(W, 12, j, act, first)
+            n_bad += _stat_update(W, 13, j, act, first)
+            n_bad += _stat_update(W, 14, j, act, first)
+            W[R_BAD * L + j] = n_bad
+        n_active = 0         # an integer count: a float sum across lanes would need reassociation
+        for j in range(nl):
+            act = W[R_ACT * L + j] != 0.0
+            bad = act & ((W[R_BAD * L + j] > 0.0) | (W[(R_EQ + Q_P3) * L + j] > div_bound_m))
             W[R_STAT * L + j] = float(STATUS_DIVERGED) if bad else W[R_STAT * L + j]
             W[R_TSTOP * L + j] = k * h if bad else W[R_TSTOP * L + j]
             W[R_ACT * L + j] = 0.0 if bad else W[R_ACT * L + j]
-            n_active += W[R_ACT * L + j]
-        if n_active == 0.0:
+            n_active += 1 if W[R_ACT * L + j] != 0.0 else 0
+        if n_active == 0:
             break
 
     for j in range(L):
