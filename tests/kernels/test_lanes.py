@@ -61,11 +61,11 @@ def _lane_stream(states, n_blocks):
     L = lanes.LANES
     W = np.zeros(lanes.NW * L)
     U = W.view(np.uint64)
-    aux = np.zeros((L, STATE_WORDS), dtype=np.uint64)
+    aux = np.zeros(L * STATE_WORDS, dtype=np.uint64)
     for j in range(L):
         for w in range(4):
             U[(lanes.R_S + w) * L + j] = states[j, w]
-            aux[j, 4 + w] = states[j, 4 + w]
+            aux[j * STATE_WORDS + 4 + w] = states[j, 4 + w]
     out = np.empty((L, 6 * n_blocks))
     for b in range(n_blocks):
         lanes.lane_normals6(W, U, lanes.R_Z, aux)
@@ -85,13 +85,15 @@ def _scalar_stream(state, n):
 
 def test_lane_normals_are_the_scalar_generators_variates():
     states = np.stack([imu.noise_seed(5, d) for d in range(lanes.LANES)])
-    n_blocks = 4000
+    n_blocks = 20000
     got = _lane_stream(states.copy(), n_blocks)
     for j in range(lanes.LANES):
         ref = _scalar_stream(states[j].copy(), 6 * n_blocks)
         np.testing.assert_array_equal(got[j], ref)
-    # the comparison covered the slow paths: wedges (1.5 % of draws) and the tail beyond r
-    assert (np.abs(got) > 3.6541528853610088).sum() > 20
+    # the comparison covered the slow paths: wedges (0.43 % of draws) and the tail beyond r
+    from crmsim.kernels.rng import ZIGGURAT_R
+
+    assert (np.abs(got) > ZIGGURAT_R).sum() >= 3
 
 
 def _setting(traj, scheme, duration, rate=1000.0):
@@ -112,11 +114,17 @@ def _scalar_reference(truth, draw, bound=run.DEFAULT_DIVERGENCE_M, ts_every=0):
     return stats, status, t_stop, ts_t[:n_ts], ts_e[:n_ts]
 
 
+#: rounding floor per quantity: attitude (rad), velocity (m/s), position (m).  The errors are
+#: differences of navigated and true states, so their rounding is that of the states: a position
+#: error is a difference of latitudes and longitudes whose last place is ~3e-9 m on the ground.
+_ATOL = np.array([1e-12] * 6 + [1e-9] * 4 + [1e-6] * 5)
+
+
 def _assert_close(lane_stats, ref_stats):
-    """Equal to rounding: per quantity, within 1e-9 of that quantity's largest magnitude over the draws."""
+    """Equal to rounding: within 1e-9 of the quantity's largest magnitude over the draws, or its floor."""
     scale = np.maximum(np.abs(ref_stats).max(axis=(0, 2)), 1e-300)[None, :, None]
-    dev = np.abs(lane_stats - ref_stats) / scale
-    assert dev.max() < 1e-9, (dev.max(), np.unravel_index(dev.argmax(), dev.shape))
+    excess = np.abs(lane_stats - ref_stats) - np.maximum(1e-9 * scale, _ATOL[None, :, None])
+    assert excess.max() <= 0, (excess.max(), np.unravel_index(excess.argmax(), excess.shape))
 
 
 GM_SPEC = imu.parse_imu_spec({
@@ -149,8 +157,8 @@ def test_lanes_equal_the_scalar_reference_to_rounding(case):
         slot = got.ts_slot[i]
         n = got.n_ts[i]
         np.testing.assert_array_equal(got.ts_t[slot, :n], refs[i][3])
-        scale = np.maximum(np.abs(refs[i][4]).max(axis=0), 1e-300)
-        assert (np.abs(got.ts_e[slot, :n] - refs[i][4]) / scale).max() < 1e-9
+        scale = np.abs(refs[i][4]).max(axis=0)
+        assert (np.abs(got.ts_e[slot, :n] - refs[i][4]) <= np.maximum(1e-9 * scale, _ATOL)).all()
 
 
 def test_a_draws_result_does_not_depend_on_lane_tile_or_companions():

@@ -31,10 +31,23 @@ def test_normal_statistics():
     assert abs(np.corrcoef(x[:-1], x[1:])[0, 1]) < 0.01
 
 
+def test_ziggurat_layers_close():
+    # every layer has area v, and the top cap [0, x_top] x [f(x_top), 1] too: the constants close the recursion
+    from crmsim.kernels.rng import _ZF, _ZX, ZIGGURAT_LAYERS, ZIGGURAT_R, ZIGGURAT_V
+
+    top = _ZX[ZIGGURAT_LAYERS - 1]
+    assert abs(top * (1 - _ZF[ZIGGURAT_LAYERS - 1]) - ZIGGURAT_V) < 1e-11 * ZIGGURAT_V
+    base = ZIGGURAT_R * np.exp(-0.5 * ZIGGURAT_R ** 2) + np.sqrt(np.pi / 2) * stats.norm.sf(ZIGGURAT_R) * 2
+    assert abs(base - ZIGGURAT_V) < 1e-14
+    assert _ZX[ZIGGURAT_LAYERS] == 0.0 and np.all(np.diff(_ZX[1:]) < 0)
+
+
 def test_tail_and_wedge_paths_have_the_normal_probabilities():
-    # 2e6 variates: beyond r = 3.654 (tail path only) p = 2.58e-4; |z| in (2, 3) (mostly wedges) p = 0.0428
-    x = _draw(noise_seed(7, 1), 2_000_000)
-    for lo, hi in ((3.6541528853610088, np.inf), (2.0, 3.0), (0.0, 0.5)):
+    # 4e6 variates: beyond r = 4.039 (tail path only) p = 5.4e-5; |z| in (2, 3) p = 0.0428; |z| < 0.5
+    from crmsim.kernels.rng import ZIGGURAT_R
+
+    x = _draw(noise_seed(7, 1), 4_000_000)
+    for lo, hi in ((ZIGGURAT_R, np.inf), (2.0, 3.0), (0.0, 0.5), (3.0, ZIGGURAT_R)):
         p = 2 * (stats.norm.sf(lo) - stats.norm.sf(hi))
         k = int(((np.abs(x) > lo) & (np.abs(x) <= hi)).sum())
         sd = np.sqrt(x.size * p * (1 - p))

@@ -15,7 +15,7 @@ vectorisable:
   checked per lane; a lane outside them (large errors, a diverging run) is
   finished by the exact scalar code of ``kernels.ins``;
 * normals: the main-stream word and the ziggurat's fast path for all lanes at
-  once, six at a time; the 1.5 % of draws that miss it are finished lane by lane
+  once, six at a time; the 0.43 % of draws that miss it are finished lane by lane
   from the lane's auxiliary stream (see ``kernels.rng``), so every draw gets
   exactly the variates of the scalar generator;
 * everything the lane loops read or write lives in one buffer (and a uint64
@@ -154,8 +154,8 @@ def lane_normals6(W, U, row, aux):
     The main-stream words and the ziggurat's fast path run for all lanes at once
     (vectorised: W and U are the work buffer and its uint64 view, so the
     compiler sees one object); the few draws that miss the fast path are then
-    finished lane by lane from the lane's auxiliary stream (aux[lane], 8 words
-    as rng's state), in draw order: the result is exactly ``rng.normal``'s.
+    finished lane by lane from the lane's auxiliary stream (aux[lane * 8:][:8],
+    laid out as rng's state), in draw order: the result is exactly ``rng.normal``'s.
     """
     L = LANES
     for j in range(L):
@@ -187,7 +187,7 @@ def lane_normals6(W, U, row, aux):
             mask = int(W[R_REJ * L + j])
             for m in range(6):
                 if (mask >> m) & 1:
-                    W[(row + m) * L + j] = slow_normal(aux[j], U[(R_BITS + m) * L + j])
+                    W[(row + m) * L + j] = slow_normal(aux, U[(R_BITS + m) * L + j], j * STATE_WORDS)
 
 
 @njit(inline="always")
@@ -226,7 +226,7 @@ def _load_tile(lane_draw, Mg, bg, Ma, ba, ep, rng_states, W, U, aux):
         W[P_ADRV * L + j] = ep[d, EP_GM_A_SIG] * math.sqrt(max(0.0, 1.0 - aphi * aphi))
         for w in range(4):
             U[(R_S + w) * L + j] = rng_states[d, w]
-            aux[j, AUX + w] = rng_states[d, AUX + w]
+            aux[j * STATE_WORDS + AUX + w] = rng_states[d, AUX + w]
 
 
 @njit
@@ -294,7 +294,7 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
         W[R_ACT * L + j] = 1.0
         W[R_TSTOP * L + j] = n * h
     NTS = np.zeros(L, dtype=np.int64)
-    aux = np.zeros((L, STATE_WORDS), dtype=np.uint64)   # auxiliary streams (words AUX..AUX+3)
+    aux = np.zeros(L * STATE_WORDS, dtype=np.uint64)   # lane j's auxiliary stream: words j*8+AUX..+3
     Cm = np.empty((3, 3))
     Cbn_true = np.empty((3, 3))
     Cbn_nav = np.empty((3, 3))
@@ -826,7 +826,7 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
         n_ts[d] = NTS[j]
         for w in range(4):
             rng_states[d, w] = U[(R_S + w) * L + j]
-            rng_states[d, AUX + w] = aux[j, AUX + w]
+            rng_states[d, AUX + w] = aux[j * STATE_WORDS + AUX + w]
         for w in range(STATE_WORDS):
             enc_rngs[d, w] = ENC[j, w]
 

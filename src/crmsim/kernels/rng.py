@@ -6,7 +6,7 @@ the order of execution, the chunking or the thread count.
 
 The state holds two xoshiro256** streams.  Every normal takes exactly one
 64-bit word of the main stream (words 0-3): layer index, sign and abscissa of
-the ziggurat.  The rare draws that miss the fast path (1.5 %) take whatever
+the ziggurat.  The rare draws that miss the fast path (0.43 %) take whatever
 else they need (wedge test, tail, restart) from the auxiliary stream (words
 4-7).  So the main stream advances one word per normal whatever happens, and
 the lock-step lanes of ``kernels.lanes`` can draw the fast path of every lane
@@ -53,8 +53,17 @@ def uniform(s, o=0):
     return float(next_u64(s, o) >> np.uint64(11)) * _INV_2_53
 
 
-def _ziggurat_tables(n_layers=256, r=3.6541528853610088, v=4.92867323399e-3):
-    """Layer edges x_i of the normal ziggurat (Marsaglia & Tsang's 256-layer constants).
+# A 1024-layer ziggurat: 99.57 % of draws take the fast path (256 layers: 98.5 %), which matters
+# to the lock-step lanes, where every slow draw is finished by scalar code.  r and v close the
+# recursion below (top cap area = v); found by bisection in 40-digit arithmetic (the same
+# solver reproduces Marsaglia & Tsang's 256-layer r = 3.6541528853610088).
+ZIGGURAT_LAYERS = 1024
+ZIGGURAT_R = 4.0388498461095045227
+ZIGGURAT_V = 1.2263246463530880729e-3
+
+
+def _ziggurat_tables(n_layers=ZIGGURAT_LAYERS, r=ZIGGURAT_R, v=ZIGGURAT_V):
+    """Layer edges x_i of the normal ziggurat with n_layers layers of area v each.
 
     Layer 0 is the base strip (width v/f(r), tail beyond r); layer i >= 1 spans
     heights f(x_i)..f(x_i+1) over [0, x_i]; every layer has area v.
@@ -72,29 +81,34 @@ def _ziggurat_tables(n_layers=256, r=3.6541528853610088, v=4.92867323399e-3):
 
 
 _ZX, _ZF, _ZRATIO = _ziggurat_tables()
-_ZR = 3.6541528853610088
-_ZMASK = 255           # layer index bits
+_ZR = ZIGGURAT_R
+_ZMASK = ZIGGURAT_LAYERS - 1     # layer index: bits 0-9; sign: bit 10; abscissa: bits 11-63
 
 
 @njit(inline="always")
 def fast_normal(bits):
     """(value, accepted) of the ziggurat's fast path for one 64-bit word.
 
-    Bits 0-7 pick the layer, bit 8 the sign, bits 11-63 the abscissa; accepted
-    (98.5 % with 256 layers) means the point lies inside the layer's rectangle and the value is final.
+    Bits 0-9 pick the layer, bit 10 the sign, bits 11-63 the abscissa; accepted
+    (99.57 %) means the point lies inside the layer's rectangle and the value is final.
     """
     i = bits & np.uint64(_ZMASK)
     u = float(bits >> np.uint64(11)) * _INV_2_53
-    sign = 1.0 if (bits >> np.uint64(8)) & np.uint64(1) else -1.0
+    sign = 1.0 if (bits >> np.uint64(10)) & np.uint64(1) else -1.0
     return sign * u * _ZX[i], u < _ZRATIO[i]
 
 
 @njit
-def slow_normal(s, bits):
-    """Finish a draw whose main-stream word ``bits`` missed the fast path, with the auxiliary stream."""
+def slow_normal(s, bits, base=0):
+    """Finish a draw whose main-stream word ``bits`` missed the fast path, with the auxiliary stream.
+
+    The state is s[base:base + STATE_WORDS] (base lets lanes keep all their states in one flat
+    array: no array view, hence no reference counting, per slow draw).
+    """
+    o = base + AUX
     while True:
         i = int(bits & np.uint64(_ZMASK))
-        sign = 1.0 if (bits >> np.uint64(8)) & np.uint64(1) else -1.0
+        sign = 1.0 if (bits >> np.uint64(10)) & np.uint64(1) else -1.0
         u = float(bits >> np.uint64(11)) * _INV_2_53
         if u < _ZRATIO[i]:
             return sign * u * _ZX[i]
@@ -102,15 +116,15 @@ def slow_normal(s, bits):
         if i == 0:
             # tail beyond r (Marsaglia's method)
             while True:
-                xt = -math.log(1.0 - uniform(s, AUX)) / _ZR
-                yt = -math.log(1.0 - uniform(s, AUX))
+                xt = -math.log(1.0 - uniform(s, o)) / _ZR
+                yt = -math.log(1.0 - uniform(s, o))
                 if 2.0 * yt > xt * xt:
                     return sign * (_ZR + xt)
         # wedge between x_{i+1} and x_i
-        y = _ZF[i] + uniform(s, AUX) * (_ZF[i + 1] - _ZF[i])
+        y = _ZF[i] + uniform(s, o) * (_ZF[i + 1] - _ZF[i])
         if y < math.exp(-0.5 * x * x):
             return sign * x
-        bits = next_u64(s, AUX)
+        bits = next_u64(s, o)
 
 
 @njit(inline="always")
