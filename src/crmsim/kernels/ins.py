@@ -84,6 +84,16 @@ def run_errors(Cbn_true, Cbn_nav, att_true, vel_true, pos_true, vel_nav, pos_nav
 
 
 @njit(inline="always")
+def encoder_dcm(a_m, b_m, enc_model, Csb):
+    """C_S2^b from measured platform angles (rad), rounded to the encoder quanta enc_model[0:2] (0 = none)."""
+    if enc_model[0] > 0.0:
+        a_m = enc_model[0] * math.floor(a_m / enc_model[0] + 0.5)
+    if enc_model[1] > 0.0:
+        b_m = enc_model[1] * math.floor(b_m / enc_model[1] + 0.5)
+    platform_dcm(a_m, b_m, Csb)
+
+
+@njit(inline="always")
 def noise_setup(ep):
     """Noise constants of a run from its error parameters: Gauss-Markov factors and drives, flags."""
     gphi = ep[EP_GM_G_PHI]
@@ -335,11 +345,7 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
             if enc_model[2] > 0.0 or enc_model[3] > 0.0:
                 a_m += enc_model[2] * normal(enc_rng)
                 b_m += enc_model[3] * normal(enc_rng)
-            if enc_model[0] > 0.0:
-                a_m = enc_model[0] * math.floor(a_m / enc_model[0] + 0.5)
-            if enc_model[1] > 0.0:
-                b_m = enc_model[1] * math.floor(b_m / enc_model[1] + 0.5)
-            platform_dcm(a_m, b_m, Csb)
+            encoder_dcm(a_m, b_m, enc_model, Csb)
         else:
             platform_dcm(enc_nav[k, 0], enc_nav[k, 1], Csb)
         mat_mul_nt(C, Csb, Cbn_nav)

@@ -38,7 +38,7 @@ from numba import prange
 from .._jit import njit
 from .geo import nav_terms, radii, radii_sc
 from .ins import (EP_GM_A_PHI, EP_GM_A_SIG, EP_GM_G_PHI, EP_GM_G_SIG, EP_SIG_AW, EP_SIG_GW, NQ, Q_P3, S_FINAL,
-                  S_MAXABS, S_RMS, STATUS_DIVERGED, run_errors)
+                  S_MAXABS, S_RMS, STATUS_DIVERGED, encoder_dcm, run_errors)
 from .rng import AUX, STATE_WORDS, fast_normal, normal, slow_normal
 from .rotation import euler_to_dcm, orthonormalize, platform_dcm
 
@@ -131,6 +131,64 @@ def atan_over_x(r2):
     """atan(r) / r from r^2 by its series; truncation r^18/19 < 1e-19 for r^2 <= SMALL_ERROR_MAX."""
     return 1.0 - r2 * (1.0 / 3.0 - r2 * (1.0 / 5.0 - r2 * (1.0 / 7.0 - r2 * (1.0 / 9.0 - r2 * (
         1.0 / 11.0 - r2 * (1.0 / 13.0 - r2 * (1.0 / 15.0 - r2 * (1.0 / 17.0))))))))
+
+
+@njit(inline="always")
+def angle_error(y, x, s_true, c_true):
+    """(wrap(atan2(y, x) - a_true), ok) without atan2, for (y, x) any positive multiple of (sin, cos).
+
+    The difference angle has (sin, cos) proportional to (y c - x s, x c + y s); its atan
+    series is exact to rounding while tan^2 < SMALL_ERROR_MAX (ok); else ok is False.
+    """
+    ys = y * c_true - x * s_true
+    xs = x * c_true + y * s_true
+    r = ys / xs
+    r2 = r * r
+    return r * atan_over_x(r2), (xs > 0.0) & (r2 < SMALL_ERROR_MAX)
+
+
+@njit(inline="always")
+def exp_so3(px, py, pz, a, b):
+    """The nine entries (row-major) of exp([p x]) = I + a [p x] + b [p x]^2 (Rodrigues)."""
+    return (1.0 - b * (py * py + pz * pz), -a * pz + b * px * py, a * py + b * px * pz,
+            a * pz + b * px * py, 1.0 - b * (px * px + pz * pz), -a * px + b * py * pz,
+            -a * py + b * px * pz, a * px + b * py * pz, 1.0 - b * (px * px + py * py))
+
+
+@njit(inline="always")
+def load3(W, row, j):
+    """Rows row..row+2 of lane j (a 3-vector)."""
+    L = LANES
+    return W[row * L + j], W[(row + 1) * L + j], W[(row + 2) * L + j]
+
+
+@njit(inline="always")
+def measured3(m00, m01, m02, m10, m11, m12, m20, m21, m22, x, y, z, bx, by, bz, h, sigma, W, zrow, j):
+    """One sensor triad's increment as ins.measure_sample forms it: M @ ideal + (bias * h + sigma * z).
+
+    (bx, by, bz): constant plus Gauss-Markov bias; z: the lane's normals in rows zrow..zrow+2.
+    """
+    L = LANES
+    return ((m00 * x + m01 * y + m02 * z) + (bx * h + sigma * W[zrow * L + j]),
+            (m10 * x + m11 * y + m12 * z) + (by * h + sigma * W[(zrow + 1) * L + j]),
+            (m20 * x + m21 * y + m22 * z) + (bz * h + sigma * W[(zrow + 2) * L + j]))
+
+
+@njit(inline="always")
+def markov3(phi, drive, bx, by, bz, W, zrow, j):
+    """One step of a triad's first-order Gauss-Markov bias, driven by normals in rows zrow..zrow+2."""
+    L = LANES
+    return (phi * bx + drive * W[zrow * L + j], phi * by + drive * W[(zrow + 1) * L + j],
+            phi * bz + drive * W[(zrow + 2) * L + j])
+
+
+@njit(inline="always")
+def load9(W, row, j):
+    """Rows row..row+8 of lane j (a 3x3 matrix, row-major)."""
+    L = LANES
+    return (W[row * L + j], W[(row + 1) * L + j], W[(row + 2) * L + j], W[(row + 3) * L + j],
+            W[(row + 4) * L + j], W[(row + 5) * L + j], W[(row + 6) * L + j], W[(row + 7) * L + j],
+            W[(row + 8) * L + j])
 
 
 @njit(inline="always")
@@ -240,7 +298,6 @@ def error_epoch_truth(att, pos, enc_nav, enc_model, n, err_every, ts_every):
     ET = np.zeros((n // 2 + 2, NET))
     Cb = np.empty((3, 3))
     Cs = np.empty((3, 3))
-    has_enc = enc_model[0] > 0.0 or enc_model[1] > 0.0
     n_ep = 0
     k = 0
     while k < n:
@@ -249,14 +306,7 @@ def error_epoch_truth(att, pos, enc_nav, enc_model, n, err_every, ts_every):
         if not (n_ep % err_every == 0 or k >= n or (ts_every > 0 and n_ep % ts_every == 0)):
             continue
         euler_to_dcm(att[k, 0], att[k, 1], att[k, 2], Cb)
-        a_m = enc_nav[k, 0]
-        b_m = enc_nav[k, 1]
-        if has_enc:
-            if enc_model[0] > 0.0:
-                a_m = enc_model[0] * math.floor(a_m / enc_model[0] + 0.5)
-            if enc_model[1] > 0.0:
-                b_m = enc_model[1] * math.floor(b_m / enc_model[1] + 0.5)
-        platform_dcm(a_m, b_m, Cs)
+        encoder_dcm(enc_nav[k, 0], enc_nav[k, 1], enc_model, Cs)
         for r in range(3):
             for c in range(3):
                 ET[n_ep, E_CBN + 3 * r + c] = Cb[r, c]
@@ -316,7 +366,6 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
     d0 = lane_draw[0]
     has_white = ep[d0, EP_SIG_GW] > 0.0 or ep[d0, EP_SIG_AW] > 0.0
     has_gm = ep[d0, EP_GM_G_SIG] > 0.0 or ep[d0, EP_GM_A_SIG] > 0.0
-    has_enc = enc_model[0] > 0.0 or enc_model[1] > 0.0 or enc_model[2] > 0.0 or enc_model[3] > 0.0
     enc_noise = enc_model[2] > 0.0 or enc_model[3] > 0.0
     tile_ts = False
     for j in range(L):
@@ -389,69 +438,33 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
 
         for j in range(L):
             # --- measured increments (ins.measure_sample, sample 1 then 2)
-            g00 = W[(P_MG + 0) * L + j]
-            g01 = W[(P_MG + 1) * L + j]
-            g02 = W[(P_MG + 2) * L + j]
-            g10 = W[(P_MG + 3) * L + j]
-            g11 = W[(P_MG + 4) * L + j]
-            g12 = W[(P_MG + 5) * L + j]
-            g20 = W[(P_MG + 6) * L + j]
-            g21 = W[(P_MG + 7) * L + j]
-            g22 = W[(P_MG + 8) * L + j]
-            f00 = W[(P_MA + 0) * L + j]
-            f01 = W[(P_MA + 1) * L + j]
-            f02 = W[(P_MA + 2) * L + j]
-            f10 = W[(P_MA + 3) * L + j]
-            f11 = W[(P_MA + 4) * L + j]
-            f12 = W[(P_MA + 5) * L + j]
-            f20 = W[(P_MA + 6) * L + j]
-            f21 = W[(P_MA + 7) * L + j]
-            f22 = W[(P_MA + 8) * L + j]
-            bgx = W[(P_BG + 0) * L + j]
-            bgy = W[(P_BG + 1) * L + j]
-            bgz = W[(P_BG + 2) * L + j]
-            bax = W[(P_BA + 0) * L + j]
-            bay = W[(P_BA + 1) * L + j]
-            baz = W[(P_BA + 2) * L + j]
+            g00, g01, g02, g10, g11, g12, g20, g21, g22 = load9(W, P_MG, j)
+            f00, f01, f02, f10, f11, f12, f20, f21, f22 = load9(W, P_MA, j)
+            bgx, bgy, bgz = load3(W, P_BG, j)
+            bax, bay, baz = load3(W, P_BA, j)
             sgw = W[P_SGW * L + j]
             saw = W[P_SAW * L + j]
             gphi = W[P_GPHI * L + j]
             aphi = W[P_APHI * L + j]
             gdrv = W[P_GDRV * L + j]
             adrv = W[P_ADRV * L + j]
-            mgx = W[(X_GMG + 0) * L + j]
-            mgy = W[(X_GMG + 1) * L + j]
-            mgz = W[(X_GMG + 2) * L + j]
-            max_ = W[(X_GMA + 0) * L + j]
-            may = W[(X_GMA + 1) * L + j]
-            maz = W[(X_GMA + 2) * L + j]
+            mgx, mgy, mgz = load3(W, X_GMG, j)
+            max_, may, maz = load3(W, X_GMA, j)
 
-            a1x = (g00 * d1x + g01 * d1y + g02 * d1z) + ((bgx + mgx) * h + sgw * W[(R_Z + 0) * L + j])
-            a1y = (g10 * d1x + g11 * d1y + g12 * d1z) + ((bgy + mgy) * h + sgw * W[(R_Z + 1) * L + j])
-            a1z = (g20 * d1x + g21 * d1y + g22 * d1z) + ((bgz + mgz) * h + sgw * W[(R_Z + 2) * L + j])
-            v1x = (f00 * u1x + f01 * u1y + f02 * u1z) + ((bax + max_) * h + saw * W[(R_Z + 3) * L + j])
-            v1y = (f10 * u1x + f11 * u1y + f12 * u1z) + ((bay + may) * h + saw * W[(R_Z + 4) * L + j])
-            v1z = (f20 * u1x + f21 * u1y + f22 * u1z) + ((baz + maz) * h + saw * W[(R_Z + 5) * L + j])
+            a1x, a1y, a1z = measured3(g00, g01, g02, g10, g11, g12, g20, g21, g22, d1x, d1y, d1z,
+                                      bgx + mgx, bgy + mgy, bgz + mgz, h, sgw, W, R_Z + 0, j)
+            v1x, v1y, v1z = measured3(f00, f01, f02, f10, f11, f12, f20, f21, f22, u1x, u1y, u1z,
+                                      bax + max_, bay + may, baz + maz, h, saw, W, R_Z + 3, j)
             if has_gm:
-                mgx = gphi * mgx + gdrv * W[(R_Z + 6) * L + j]
-                mgy = gphi * mgy + gdrv * W[(R_Z + 7) * L + j]
-                mgz = gphi * mgz + gdrv * W[(R_Z + 8) * L + j]
-                max_ = aphi * max_ + adrv * W[(R_Z + 9) * L + j]
-                may = aphi * may + adrv * W[(R_Z + 10) * L + j]
-                maz = aphi * maz + adrv * W[(R_Z + 11) * L + j]
-            a2x = (g00 * d2x + g01 * d2y + g02 * d2z) + ((bgx + mgx) * h + sgw * W[(R_Z + 12) * L + j])
-            a2y = (g10 * d2x + g11 * d2y + g12 * d2z) + ((bgy + mgy) * h + sgw * W[(R_Z + 13) * L + j])
-            a2z = (g20 * d2x + g21 * d2y + g22 * d2z) + ((bgz + mgz) * h + sgw * W[(R_Z + 14) * L + j])
-            v2x = (f00 * u2x + f01 * u2y + f02 * u2z) + ((bax + max_) * h + saw * W[(R_Z + 15) * L + j])
-            v2y = (f10 * u2x + f11 * u2y + f12 * u2z) + ((bay + may) * h + saw * W[(R_Z + 16) * L + j])
-            v2z = (f20 * u2x + f21 * u2y + f22 * u2z) + ((baz + maz) * h + saw * W[(R_Z + 17) * L + j])
+                mgx, mgy, mgz = markov3(gphi, gdrv, mgx, mgy, mgz, W, R_Z + 6, j)
+                max_, may, maz = markov3(aphi, adrv, max_, may, maz, W, R_Z + 9, j)
+            a2x, a2y, a2z = measured3(g00, g01, g02, g10, g11, g12, g20, g21, g22, d2x, d2y, d2z,
+                                      bgx + mgx, bgy + mgy, bgz + mgz, h, sgw, W, R_Z + 12, j)
+            v2x, v2y, v2z = measured3(f00, f01, f02, f10, f11, f12, f20, f21, f22, u2x, u2y, u2z,
+                                      bax + max_, bay + may, baz + maz, h, saw, W, R_Z + 15, j)
             if has_gm and two:
-                mgx = gphi * mgx + gdrv * W[(R_Z + 18) * L + j]
-                mgy = gphi * mgy + gdrv * W[(R_Z + 19) * L + j]
-                mgz = gphi * mgz + gdrv * W[(R_Z + 20) * L + j]
-                max_ = aphi * max_ + adrv * W[(R_Z + 21) * L + j]
-                may = aphi * may + adrv * W[(R_Z + 22) * L + j]
-                maz = aphi * maz + adrv * W[(R_Z + 23) * L + j]
+                mgx, mgy, mgz = markov3(gphi, gdrv, mgx, mgy, mgz, W, R_Z + 18, j)
+                max_, may, maz = markov3(aphi, adrv, max_, may, maz, W, R_Z + 21, j)
             if not two:
                 a2x = 0.0
                 a2y = 0.0
@@ -490,15 +503,9 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
             dsz = vz + 0.5 * cz + c23 * sz + ccz * _R6
 
             # --- mid-point state
-            VE = W[(X_V + 0) * L + j]
-            VN = W[(X_V + 1) * L + j]
-            VU = W[(X_V + 2) * L + j]
-            OE = W[(X_VO + 0) * L + j]
-            ON = W[(X_VO + 1) * L + j]
-            OU = W[(X_VO + 2) * L + j]
-            P0 = W[(X_P + 0) * L + j]
-            P1 = W[(X_P + 1) * L + j]
-            P2 = W[(X_P + 2) * L + j]
+            VE, VN, VU = load3(W, X_V, j)
+            OE, ON, OU = load3(W, X_VO, j)
+            P0, P1, P2 = load3(W, X_P, j)
             Q0 = W[(X_PO + 0) * L + j]
             Q2 = W[(X_PO + 2) * L + j]
             sl = W[X_SL * L + j]
@@ -521,15 +528,7 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
             zz = (ie2 + en2) * T
 
             # --- velocity
-            c00 = W[(X_C + 0) * L + j]
-            c01 = W[(X_C + 1) * L + j]
-            c02 = W[(X_C + 2) * L + j]
-            c10 = W[(X_C + 3) * L + j]
-            c11 = W[(X_C + 4) * L + j]
-            c12 = W[(X_C + 5) * L + j]
-            c20 = W[(X_C + 6) * L + j]
-            c21 = W[(X_C + 7) * L + j]
-            c22 = W[(X_C + 8) * L + j]
+            c00, c01, c02, c10, c11, c12, c20, c21, c22 = load9(W, X_C, j)
             dnx = c00 * dsx + c01 * dsy + c02 * dsz
             dny = c10 * dsx + c11 * dsy + c12 * dsz
             dnz = c20 * dsx + c21 * dsy + c22 * dsz
@@ -546,15 +545,7 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
             # --- attitude: C <- exp(-[zeta x]) C exp([phi x])
             t2 = px * px + py * py + pz * pz
             ra, rb = rodrigues_ab(t2)
-            r00 = 1.0 - rb * (py * py + pz * pz)
-            r11 = 1.0 - rb * (px * px + pz * pz)
-            r22 = 1.0 - rb * (px * px + py * py)
-            r01 = -ra * pz + rb * px * py
-            r10 = ra * pz + rb * px * py
-            r02 = ra * py + rb * px * pz
-            r20 = -ra * py + rb * px * pz
-            r12 = -ra * px + rb * py * pz
-            r21 = ra * px + rb * py * pz
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = exp_so3(px, py, pz, ra, rb)
             q00 = c00 * r00 + c01 * r10 + c02 * r20
             q01 = c00 * r01 + c01 * r11 + c02 * r21
             q02 = c00 * r02 + c01 * r12 + c02 * r22
@@ -571,15 +562,7 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
             t2 = nx * nx + ny * ny + nz * nz
             ra = 1.0 - t2 * _R6
             rb = 0.5 - t2 * _R24
-            r00 = 1.0 - rb * (ny * ny + nz * nz)
-            r11 = 1.0 - rb * (nx * nx + nz * nz)
-            r22 = 1.0 - rb * (nx * nx + ny * ny)
-            r01 = -ra * nz + rb * nx * ny
-            r10 = ra * nz + rb * nx * ny
-            r02 = ra * ny + rb * nx * nz
-            r20 = -ra * ny + rb * nx * nz
-            r12 = -ra * nx + rb * ny * nz
-            r21 = ra * nx + rb * ny * nz
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = exp_so3(nx, ny, nz, ra, rb)
             W[(X_C + 0) * L + j] = r00 * q00 + r01 * q10 + r02 * q20
             W[(X_C + 1) * L + j] = r00 * q01 + r01 * q11 + r02 * q21
             W[(X_C + 2) * L + j] = r00 * q02 + r01 * q12 + r02 * q22
@@ -648,11 +631,7 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
                 b_m = enc_nav[k, 1]
                 a_m += enc_model[2] * normal(ENC[j])
                 b_m += enc_model[3] * normal(ENC[j])
-                if enc_model[0] > 0.0:
-                    a_m = enc_model[0] * math.floor(a_m / enc_model[0] + 0.5)
-                if enc_model[1] > 0.0:
-                    b_m = enc_model[1] * math.floor(b_m / enc_model[1] + 0.5)
-                platform_dcm(a_m, b_m, Csb)
+                encoder_dcm(a_m, b_m, enc_model, Csb)
                 for r in range(3):
                     for c in range(3):
                         W[(R_CSB + 3 * r + c) * L + j] = Csb[r, c]
@@ -668,24 +647,8 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
         coslat = ET[n_ep, E_COSLAT]
         rmh = ET[n_ep, E_RMH]
         for j in range(L):
-            c00 = W[(X_C + 0) * L + j]
-            c01 = W[(X_C + 1) * L + j]
-            c02 = W[(X_C + 2) * L + j]
-            c10 = W[(X_C + 3) * L + j]
-            c11 = W[(X_C + 4) * L + j]
-            c12 = W[(X_C + 5) * L + j]
-            c20 = W[(X_C + 6) * L + j]
-            c21 = W[(X_C + 7) * L + j]
-            c22 = W[(X_C + 8) * L + j]
-            s00 = W[(R_CSB + 0) * L + j]
-            s01 = W[(R_CSB + 1) * L + j]
-            s02 = W[(R_CSB + 2) * L + j]
-            s10 = W[(R_CSB + 3) * L + j]
-            s11 = W[(R_CSB + 4) * L + j]
-            s12 = W[(R_CSB + 5) * L + j]
-            s20 = W[(R_CSB + 6) * L + j]
-            s21 = W[(R_CSB + 7) * L + j]
-            s22 = W[(R_CSB + 8) * L + j]
+            c00, c01, c02, c10, c11, c12, c20, c21, c22 = load9(W, X_C, j)
+            s00, s01, s02, s10, s11, s12, s20, s21, s22 = load9(W, R_CSB, j)
             # C_b^n computed = C_S2^n (C_S2^b)^T
             b00 = c00 * s00 + c01 * s01 + c02 * s02
             b01 = c00 * s10 + c01 * s11 + c02 * s12
@@ -717,27 +680,14 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
             W[(R_EQ + 1) * L + j] = -(f * wvy)
             W[(R_EQ + 2) * L + j] = -(f * wvz)
             # Euler errors as the angles of the differences (wrapped by construction)
-            sp = b21
-            cpn = math.sqrt((1.0 - sp) * (1.0 + sp))
-            ys = sp * cth - cpn * sth
-            xs = cpn * cth + sp * sth
-            r2 = (ys / xs) * (ys / xs)
-            ok = ok & (xs > 0.0) & (r2 < SMALL_ERROR_MAX)
-            W[(R_EQ + 3) * L + j] = (ys / xs) * atan_over_x(r2)
-            yr = -b20
-            xr = b22
-            ys = yr * cga - xr * sga
-            xs = xr * cga + yr * sga
-            r2 = (ys / xs) * (ys / xs)
-            ok = ok & (xs > 0.0) & (r2 < SMALL_ERROR_MAX)
-            W[(R_EQ + 4) * L + j] = (ys / xs) * atan_over_x(r2)
-            yr = -b01
-            xr = b11
-            ys = yr * cps - xr * sps
-            xs = xr * cps + yr * sps
-            r2 = (ys / xs) * (ys / xs)
-            ok = ok & (xs > 0.0) & (r2 < SMALL_ERROR_MAX)
-            W[(R_EQ + 5) * L + j] = (ys / xs) * atan_over_x(r2)
+            cpn = math.sqrt((1.0 - b21) * (1.0 + b21))
+            e_p, ok_p = angle_error(b21, cpn, sth, cth)
+            e_r, ok_r = angle_error(-b20, b22, sga, cga)
+            e_y, ok_y = angle_error(-b01, b11, sps, cps)
+            W[(R_EQ + 3) * L + j] = e_p
+            W[(R_EQ + 4) * L + j] = e_r
+            W[(R_EQ + 5) * L + j] = e_y
+            ok = ok & ok_p & ok_r & ok_y
             W[R_OK * L + j] = 1.0 if ok else 0.0
             dvE = W[(X_V + 0) * L + j] - vtE
             dvN = W[(X_V + 1) * L + j] - vtN
