@@ -10,7 +10,7 @@ error_rate_hz: 100
 timeseries_rate_hz: 10
 divergence_bound_m: 1000000.0
 chunk:
-  run_samples: 200000000
+  run_samples: 1000000000
 imu_models:
   table1: {spec: paper_table1, distribution: normal}
   bias: {spec: paper_table1, distribution: normal, terms: [bias]}

@@ -27,10 +27,11 @@ timeseries_rate_hz: 10
 # A run whose 3-D position error exceeds this (m), or goes non-finite, stops with status "diverged".
 divergence_bound_m: 1000000.0
 
-# Work per simulate job, in run-samples (runs x IMU samples). At ~160 ns per run-sample this is
-# ~30 s of compute per job locally; raise it for a cluster (minutes per job).
+# Work per simulate job, in run-samples (runs x IMU samples). At ~35 ns per run-sample (one thread,
+# benchmarks/bench_batch.py) this is ~35 s of compute per job locally; raise it for a cluster
+# (minutes per job).
 chunk:
-  run_samples: 200000000
+  run_samples: 1000000000
 
 # IMU error models: a built-in spec name (config/imu/*.yaml) or a YAML path, and how its values are used:
 # fixed (the values themselves) or normal (each constant drawn per axis as N(0, value^2)).

@@ -146,8 +146,8 @@ def run(table: pd.DataFrame, options: BatchOptions, progress=None):
 
 
 def default_run_samples_per_chunk(cfg: dict) -> float:
-    """Run-sample budget per chunk from the config (``chunk.run_samples``; default 2e8 ~ 40 s at 200 ns)."""
-    return float((cfg.get("chunk") or {}).get("run_samples", 2.0e8))
+    """Run-sample budget per chunk from the config (``chunk.run_samples``; default 1e9 ~ 35 s at 35 ns)."""
+    return float((cfg.get("chunk") or {}).get("run_samples", 1.0e9))
 
 
 RUN_OPTION_KEYS = ("divergence_bound_m", "error_rate_hz", "timeseries_rate_hz")

@@ -151,7 +151,7 @@ properties:
     additionalProperties: false
     default: {}
     properties:
-      run_samples: {type: number, exclusiveMinimum: 0, default: 200000000.0}
+      run_samples: {type: number, exclusiveMinimum: 0, default: 1000000000.0}
   report:
     type: object
     additionalProperties: false
