@@ -21,6 +21,12 @@ import time
 import numpy as np
 
 
+def _timed(f) -> float:
+    a = time.perf_counter()
+    f()
+    return time.perf_counter() - a
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--draws", type=int, default=256)
@@ -67,6 +73,22 @@ def main():
         print(f"navigation kernel, {threads} thread(s): {kernel[threads]:.2f} s median of {args.reps} -> "
               f"{1e9 * kernel[threads] * threads / run_samples:.1f} ns per run-sample per core")
     print(f"navigation kernel 2-thread speed-up: {kernel[1] / kernel[2]:.2f}x")
+    # where the kernel's time goes: one setting (ballistic CRM 60/120), 1 thread, min of reps
+    numba.set_num_threads(1)
+    key = next(k for k in truths if k[0] == "ballistic" and k[1] == "crm" and k[2] == 120)
+    tr = truths[key]
+    quiet = [imu.draw_imu(spec.only("bias", "scale_factor", "installation"), 1, d) for d in range(args.draws)]
+
+    def per_run_sample(ds, **kw):
+        run.navigate_draws(tr, ds[:2], **kw)
+        best = min(_timed(lambda: run.navigate_draws(tr, ds, **kw)) for _ in range(args.reps))
+        return 1e9 * best / (len(ds) * tr.n)
+
+    full = per_run_sample(draws)
+    no_err = per_run_sample(draws, error_rate_hz=1.0)
+    bare = per_run_sample(quiet, error_rate_hz=1.0)
+    print(f"breakdown (ballistic CRM 60/120, 1 thread, min of {args.reps}): {full:.1f} ns per run-sample = "
+          f"navigation {bare:.1f} + white noise (6 normals) {no_err - bare:.1f} + errors at 100 Hz {full - no_err:.1f}")
     timings = {}
     for threads in (1, 2):
         opts.threads = threads
