@@ -221,8 +221,9 @@ class LaneResults:
 
 
 def _noise_signature(ep: np.ndarray) -> tuple[bool, bool]:
-    return (bool(ep[kins.EP_SIG_GW] > 0 or ep[kins.EP_SIG_AW] > 0),
-            bool(ep[kins.EP_GM_G_SIG] > 0 or ep[kins.EP_GM_A_SIG] > 0))
+    """(white noise, Gauss-Markov) flags of a draw, as the kernels decide them (ins.noise_setup)."""
+    has_white, has_gm = kins.noise_setup(ep)[6:8]
+    return bool(has_white), bool(has_gm)
 
 
 def lane_tiles(signatures: list) -> np.ndarray:

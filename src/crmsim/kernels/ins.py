@@ -94,6 +94,16 @@ def encoder_dcm(a_m, b_m, enc_model, Csb):
 
 
 @njit(inline="always")
+def evaluation_due(n_ep, k, n, err_every, ts_every):
+    """(statistics due, time series due) after epoch n_ep, whose last sample is k of n.
+
+    Statistics and the divergence check every err_every epochs and at the end;
+    time-series rows every ts_every epochs (0: never).  One schedule for every kernel.
+    """
+    return n_ep % err_every == 0 or k >= n, ts_every > 0 and n_ep % ts_every == 0
+
+
+@njit(inline="always")
 def noise_setup(ep):
     """Noise constants of a run from its error parameters: Gauss-Markov factors and drives, flags."""
     gphi = ep[EP_GM_G_PHI]
@@ -334,8 +344,7 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
         # --- errors at epoch k: statistics and divergence check every err_every epochs and at the end;
         # time-series epochs record the errors without entering the statistics (so recording a time
         # series never changes a run's statistics)
-        err_due = n_ep % err_every == 0 or k >= n
-        ts_due = ts_every > 0 and n_ep % ts_every == 0
+        err_due, ts_due = evaluation_due(n_ep, k, n, err_every, ts_every)
         if not (err_due or ts_due):
             continue
         euler_to_dcm(att[k, 0], att[k, 1], att[k, 2], Cbn_true)

@@ -37,8 +37,8 @@ from numba import prange
 
 from .._jit import njit
 from .geo import nav_terms, radii, radii_sc
-from .ins import (EP_GM_A_PHI, EP_GM_A_SIG, EP_GM_G_PHI, EP_GM_G_SIG, EP_SIG_AW, EP_SIG_GW, NQ, Q_P3, S_FINAL,
-                  S_MAXABS, S_RMS, STATUS_DIVERGED, encoder_dcm, run_errors)
+from .ins import (EP_GM_A_SIG, EP_GM_G_SIG, EP_SIG_AW, EP_SIG_GW, NQ, Q_P3, S_FINAL, S_MAXABS, S_RMS,
+                  STATUS_DIVERGED, encoder_dcm, evaluation_due, noise_setup, run_errors)
 from .rng import AUX, STATE_WORDS, fast_normal, normal, slow_normal
 from .rotation import euler_to_dcm, orthonormalize, platform_dcm
 
@@ -276,12 +276,11 @@ def _load_tile(lane_draw, Mg, bg, Ma, ba, ep, rng_states, W, U, aux):
             W[(P_BA + r) * L + j] = ba[d, r]
         W[P_SGW * L + j] = ep[d, EP_SIG_GW]
         W[P_SAW * L + j] = ep[d, EP_SIG_AW]
-        gphi = ep[d, EP_GM_G_PHI]
-        aphi = ep[d, EP_GM_A_PHI]
+        gphi, gsig, aphi, asig, g_drive, a_drive, has_white, has_gm = noise_setup(ep[d])
         W[P_GPHI * L + j] = gphi
         W[P_APHI * L + j] = aphi
-        W[P_GDRV * L + j] = ep[d, EP_GM_G_SIG] * math.sqrt(max(0.0, 1.0 - gphi * gphi))
-        W[P_ADRV * L + j] = ep[d, EP_GM_A_SIG] * math.sqrt(max(0.0, 1.0 - aphi * aphi))
+        W[P_GDRV * L + j] = g_drive
+        W[P_ADRV * L + j] = a_drive
         for w in range(4):
             U[(R_S + w) * L + j] = rng_states[d, w]
             aux[j * STATE_WORDS + AUX + w] = rng_states[d, AUX + w]
@@ -303,7 +302,8 @@ def error_epoch_truth(att, pos, enc_nav, enc_model, n, err_every, ts_every):
     while k < n:
         k += 2 if k + 2 <= n else 1
         n_ep += 1
-        if not (n_ep % err_every == 0 or k >= n or (ts_every > 0 and n_ep % ts_every == 0)):
+        err_due, ts_due = evaluation_due(n_ep, k, n, err_every, ts_every)
+        if not (err_due or ts_due):
             continue
         euler_to_dcm(att[k, 0], att[k, 1], att[k, 2], Cb)
         encoder_dcm(enc_nav[k, 0], enc_nav[k, 1], enc_model, Cs)
@@ -364,8 +364,7 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
         for w in range(STATE_WORDS):
             ENC[j, w] = enc_rngs[lane_draw[j] if lane_draw[j] >= 0 else lane_draw[0], w]
     d0 = lane_draw[0]
-    has_white = ep[d0, EP_SIG_GW] > 0.0 or ep[d0, EP_SIG_AW] > 0.0
-    has_gm = ep[d0, EP_GM_G_SIG] > 0.0 or ep[d0, EP_GM_A_SIG] > 0.0
+    has_white, has_gm = noise_setup(ep[d0])[6:8]
     enc_noise = enc_model[2] > 0.0 or enc_model[3] > 0.0
     tile_ts = False
     for j in range(L):
@@ -612,8 +611,8 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
                 W[X_SL * L + j] = math.sin(W[X_P * L + j])
                 W[X_CL * L + j] = math.cos(W[X_P * L + j])
 
-        err_due = n_ep % err_every == 0 or k >= n
-        ts_due = ts_every > 0 and tile_ts and n_ep % ts_every == 0
+        err_due, ts_due = evaluation_due(n_ep, k, n, err_every, ts_every)
+        ts_due = ts_due and tile_ts
         if not (err_due or ts_due):
             continue
 
