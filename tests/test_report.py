@@ -3,16 +3,15 @@ numeric captions, the self-contained HTML (sections, embedded figures, verdict t
 from __future__ import annotations
 
 import json
-import math
 import re
 import warnings
-from html.parser import HTMLParser
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from crmsim import metrics, report, stats
+from report_html import Doc, cell_text
 
 PYPDF = pytest.importorskip("pypdf")
 
@@ -137,54 +136,11 @@ def built(studies, tables, tmp_path_factory):
 # =============================================================================== HTML parsing helpers
 
 
-class Doc(HTMLParser):
-    """Collects section ids, images, figures, verdict rows (data attributes + reason) and matrix cells."""
-
-    def __init__(self, text):
-        super().__init__(convert_charrefs=True)
-        self.sections, self.imgs, self.figures, self.rows, self.cells, self.external = [], [], [], [], [], []
-        self._cell = None
-        self._reason = None
-        self.feed(text)
-
-    def handle_starttag(self, tag, attrs):
-        a = dict(attrs)
-        if tag == "section":
-            self.sections.append(a.get("id"))
-        if tag == "img":
-            self.imgs.append(a.get("src", ""))
-        if tag == "figure":
-            self.figures.append(a.get("id"))
-        if tag in ("link", "script") or (tag == "a" and a.get("href", "#").startswith("http")):
-            self.external.append((tag, a))
-        if tag == "tr" and "verdict-row" in (a.get("class") or ""):
-            self.rows.append({k[5:]: v for k, v in a.items() if k.startswith("data-")})
-        if tag == "td" and a.get("class") == "reason":
-            self._reason = []
-        if tag == "td" and a.get("class") == "vcell":
-            self.cells.append({k[5:]: v for k, v in a.items() if k.startswith("data-")})
-
-    def handle_endtag(self, tag):
-        if tag == "td" and self._reason is not None:
-            self.rows[-1]["reason"] = "".join(self._reason)
-            self._reason = None
-
-    def handle_data(self, data):
-        if self._reason is not None:
-            self._reason.append(data)
-
-
-def _cell(x):
-    if isinstance(x, float):
-        return "" if not math.isfinite(x) else format(x, ".17g")
-    return str(x)
-
-
 KEYS = ("study", "comparison", "trajectory", "omega_r1_dps", "imu_model", "K", "measure", "claim", "verdict")
 
 
 def expected_rows(verdicts):
-    return [{**{k.lower().replace("_", "-"): _cell(r[k]) for k in KEYS}, "reason": r["reason"]}
+    return [{**{k.lower().replace("_", "-"): cell_text(r[k]) for k in KEYS}, "reason": r["reason"]}
             for r in verdicts.to_dict("records")]
 
 

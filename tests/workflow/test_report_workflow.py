@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import subprocess
 import sys
-from html.parser import HTMLParser
 from pathlib import Path
 
 import pandas as pd
 import pytest
+
+from report_html import Doc, cell_text
 
 REPO = Path(__file__).resolve().parents[2]
 SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
@@ -40,51 +40,6 @@ def _plan():
     from crmsim import config, pipeline, report
     cfg = config.load_config(TEST_CONFIG)
     return report.figure_plan({s: pipeline.study_plan(cfg, s) for s in cfg["studies"]})
-
-
-class Doc(HTMLParser):
-    def __init__(self, text):
-        super().__init__(convert_charrefs=True)
-        self.sections, self.imgs, self.figures, self.rows, self.cells = [], [], [], [], []
-        self.h2 = []
-        self._reason = self._h2 = None
-        self.feed(text)
-
-    def handle_starttag(self, tag, attrs):
-        a = dict(attrs)
-        if tag == "section":
-            self.sections.append(a.get("id"))
-        elif tag == "img":
-            self.imgs.append(a.get("src", ""))
-        elif tag == "figure":
-            self.figures.append(a.get("id"))
-        elif tag == "tr" and "verdict-row" in (a.get("class") or ""):
-            self.rows.append({k[5:]: v for k, v in a.items() if k.startswith("data-")})
-        elif tag == "td" and a.get("class") == "reason":
-            self._reason = []
-        elif tag == "td" and a.get("class") == "vcell":
-            self.cells.append({k[5:]: v for k, v in a.items() if k.startswith("data-")})
-        elif tag == "h2":
-            self._h2 = []
-
-    def handle_endtag(self, tag):
-        if tag == "td" and self._reason is not None:
-            self.rows[-1]["reason"] = "".join(self._reason)
-            self._reason = None
-        if tag == "h2" and self._h2 is not None:
-            self.h2.append("".join(self._h2))
-            self._h2 = None
-
-    def handle_data(self, data):
-        for buf in (self._reason, self._h2):
-            if buf is not None:
-                buf.append(data)
-
-
-def _cell(x):
-    if isinstance(x, float):
-        return "" if not math.isfinite(x) else format(x, ".17g")
-    return str(x)
 
 
 def test_stats_tables_are_written_and_tidy(wd):
@@ -128,7 +83,7 @@ def test_html_report_complete_and_self_contained(wd):
 
 def test_html_verdict_table_equals_parquet(wd):
     v = pd.read_parquet(wd / "results" / "stats" / "verdicts.parquet")
-    expected = [{**{k.lower().replace("_", "-"): _cell(r[k]) for k in KEYS}, "reason": r["reason"]}
+    expected = [{**{k.lower().replace("_", "-"): cell_text(r[k]) for k in KEYS}, "reason": r["reason"]}
                 for r in v.to_dict("records")]
     doc = Doc((wd / REPORT_DIR / "report.html").read_text(encoding="utf-8"))
     assert doc.rows == expected
