@@ -21,10 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from . import __version__, earth, metrics
-from .imu import draw_imu, load_imu_spec
-from .kernels import ins as kins
-from .platform import make_scheme
+from . import __version__, metrics
+from .imu import draw_imu
+from .platform import Scheme, make_scheme
 from .plan import SETTING_COLUMNS, sort_plan
 from .run import DEFAULT_DIVERGENCE_M, DEFAULT_ERROR_RATE_HZ, STATUS_NAMES, build_truth, navigate_draws
 from .trajectory import load_trajectory
@@ -79,10 +78,6 @@ def _settings_with_truth(table: pd.DataFrame, threads: int):
     groups = [table.iloc[np.sort(idx)] for idx in
               table.groupby(SETTING_COLUMNS, sort=False, dropna=False).indices.values()]
     threads = max(1, int(threads))
-    if threads == 1 or len(groups) == 1:
-        for rows in groups:
-            yield rows, _setting_truth(rows.iloc[0])
-        return
     with ThreadPoolExecutor(max_workers=threads) as pool:
         for i in range(0, len(groups), threads):
             batch_rows = groups[i:i + threads]

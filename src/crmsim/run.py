@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from . import earth, metrics, units
+from . import earth, metrics
 from .errors import ConfigError, check_range
 from .imu import IDEAL, ImuDraw, ImuSpec, draw_imu
 from .kernels import ins as kins
