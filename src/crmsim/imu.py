@@ -239,6 +239,7 @@ def load_imu_spec(name_or_path) -> ImuSpec:
 _TAG_CONSTANTS = 0
 _TAG_NOISE = 1
 _TAG_ENCODER = 2
+_RNG_WORDS = 4       # kernels.rng.STATE_WORDS (one xoshiro256** state; not imported: no numba at import)
 
 
 def draw_seed_sequence(study_seed: int, draw: int, tag: int) -> np.random.SeedSequence:
@@ -249,12 +250,12 @@ def draw_seed_sequence(study_seed: int, draw: int, tag: int) -> np.random.SeedSe
 
 def noise_seed(study_seed: int, draw: int) -> np.ndarray:
     """The uint64 words (rng.STATE_WORDS) seeding the kernel's per-draw noise generator."""
-    return draw_seed_sequence(study_seed, draw, _TAG_NOISE).generate_state(8, np.uint64)
+    return draw_seed_sequence(study_seed, draw, _TAG_NOISE).generate_state(_RNG_WORDS, np.uint64)
 
 
 def encoder_noise_seed(study_seed: int, draw: int) -> np.ndarray:
     """The uint64 words (rng.STATE_WORDS) seeding the per-draw encoder-noise generator."""
-    return draw_seed_sequence(study_seed, draw, _TAG_ENCODER).generate_state(8, np.uint64)
+    return draw_seed_sequence(study_seed, draw, _TAG_ENCODER).generate_state(_RNG_WORDS, np.uint64)
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,8 @@
 """Lock-step lanes (kernels.lanes) against independent references.
 
 * the series that replace libm in the lane loops, against 40-digit mpmath;
-* the lane normal generator against the scalar generator, variate for variate;
+* the lane normal generator against the scalar generator, variate for variate (with and
+  without the compiler's multiply-add contraction);
 * the whole lane navigation against the scalar reference ``ins.navigate``
   (libm instead of series, one draw at a time): equal to rounding;
 * a draw's result does not depend on its lane, its tile or its companions.
@@ -15,7 +16,7 @@ from crmsim import earth, imu, platform, run, trajectory
 from crmsim.errors import ConfigError
 from crmsim.kernels import ins as kins
 from crmsim.kernels import lanes
-from crmsim.kernels.rng import STATE_WORDS, normal
+from crmsim.kernels.rng import STATE_WORDS, fill_normals
 
 mpmath.mp.dps = 40
 
@@ -55,45 +56,40 @@ def test_series_are_exact_to_rounding_in_their_ranges():
     assert worst[3:].max() < 1e-15, worst
 
 
-@numba.njit
-def _lane_stream(states, n_blocks):
-    """Six normals per block per lane through lanes.lane_normals6; states: (LANES, 8) uint64."""
+def _lane_stream_impl(states, n_blocks):
+    """Six normals per block per lane through lanes.lane_normals6; states: (LANES, STATE_WORDS) uint64."""
     L = lanes.LANES
     W = np.zeros(lanes.NW * L)
     U = W.view(np.uint64)
-    aux = np.zeros(L * STATE_WORDS, dtype=np.uint64)
     for j in range(L):
-        for w in range(4):
+        for w in range(STATE_WORDS):
             U[(lanes.R_S + w) * L + j] = states[j, w]
-            aux[j * STATE_WORDS + 4 + w] = states[j, 4 + w]
     out = np.empty((L, 6 * n_blocks))
     for b in range(n_blocks):
-        lanes.lane_normals6(W, U, lanes.R_Z, aux)
+        lanes.lane_normals6(W, U, lanes.R_Z)
         for j in range(L):
             for m in range(6):
                 out[j, 6 * b + m] = W[(lanes.R_Z + m) * L + j]
     return out
 
 
-@numba.njit
-def _scalar_stream(state, n):
-    out = np.empty(n)
-    for i in range(n):
-        out[i] = normal(state)
-    return out
+# as navigate_tile compiles it (multiply-adds may fuse) and without that flag
+_lane_stream = numba.njit(_lane_stream_impl)
+_lane_stream_contract = numba.njit(fastmath={"contract"})(_lane_stream_impl)
 
 
 def test_lane_normals_are_the_scalar_generators_variates():
     states = np.stack([imu.noise_seed(5, d) for d in range(lanes.LANES)])
     n_blocks = 20000
     got = _lane_stream(states.copy(), n_blocks)
+    got_c = _lane_stream_contract(states.copy(), n_blocks)
     for j in range(lanes.LANES):
-        ref = _scalar_stream(states[j].copy(), 6 * n_blocks)
+        ref = np.empty(6 * n_blocks)
+        fill_normals(states[j].copy(), ref, ref.size)
         np.testing.assert_array_equal(got[j], ref)
-    # the comparison covered the slow paths: wedges (0.43 % of draws) and the tail beyond r
-    from crmsim.kernels.rng import ZIGGURAT_R
-
-    assert (np.abs(got) > ZIGGURAT_R).sum() >= 3
+        np.testing.assert_array_equal(got_c[j], ref)
+    # the comparison covered the whole range: both tails beyond 4 sigma
+    assert (got > 4.0).sum() >= 2 and (got < -4.0).sum() >= 2
 
 
 def _setting(traj, scheme, duration, rate=1000.0):

@@ -1,9 +1,18 @@
-"""The per-draw noise generator: reproducible, independent streams, standard normal statistics."""
+"""The per-draw noise generator: reproducible streams, exact-to-rounding Box-Muller parts, N(0, 1) statistics."""
+from fractions import Fraction
+
+import mpmath
+import numba
 import numpy as np
 from scipy import stats
 
+from crmsim import imu
 from crmsim.imu import noise_seed
+from crmsim.kernels import rng
 from crmsim.kernels.rng import fill_normals
+
+mpmath.mp.dps = 40
+ULP1 = 2.0 ** -52          # one unit in the last place of a number in [1, 2)
 
 
 def _draw(seed_words, n):
@@ -11,6 +20,42 @@ def _draw(seed_words, n):
     out = np.empty(n)
     fill_normals(s, out, n)
     return out
+
+
+@numba.njit
+def _parts(words):
+    out = np.empty((words.shape[0], 3))
+    for i in range(words.shape[0]):
+        out[i, 0] = rng.neg_log_unit(words[i])
+        out[i, 1], out[i, 2] = rng.sincos_turn(words[i])
+    return out
+
+
+@numba.njit
+def _bits_fma(x, a, b, c):
+    out_bits = np.empty(x.shape[0], dtype=np.uint64)
+    back = np.empty(x.shape[0])
+    f = np.empty(a.shape[0])
+    for i in range(x.shape[0]):
+        out_bits[i] = rng.f64_to_bits(x[i])
+        back[i] = rng.bits_to_f64(out_bits[i])
+    for i in range(a.shape[0]):
+        f[i] = rng.fma(a[i], b[i], c[i])
+    return out_bits, back, f
+
+
+def _edge_words():
+    """Words at the generator's boundaries: extreme u, mantissa near sqrt(2), quadrant and half edges."""
+    w = [0, 2 ** 64 - 1, 2 ** 11, 2 ** 63, 2 ** 62, 2 ** 61, 3 * 2 ** 62, 2 ** 62 - 2 ** 11, 2 ** 61 - 2 ** 11]
+    k_sqrt2 = int(np.sqrt(2.0) * 2 ** 52)              # k + 1 with mantissa just below and above sqrt(2)
+    for k in (k_sqrt2 - 2, k_sqrt2 - 1, k_sqrt2, k_sqrt2 + 1, 2 ** 52 - 1, 2 ** 52, 2 ** 53 - 1):
+        w.append(k << 11)
+    return np.array(w, dtype=np.uint64)
+
+
+def test_state_size_matches_the_seeds():
+    assert imu._RNG_WORDS == rng.STATE_WORDS
+    assert noise_seed(0, 0).shape == (rng.STATE_WORDS,)
 
 
 def test_same_seed_same_stream_and_different_seeds_differ():
@@ -22,47 +67,72 @@ def test_same_seed_same_stream_and_different_seeds_differ():
     assert not np.allclose(a, c) and not np.allclose(a, d)
 
 
+def test_bit_cast_and_fma_intrinsics():
+    x = np.array([0.0, -0.0, 1.0, -2.5, np.pi, 1e-310, np.inf, 2.0 ** 53])
+    bits, back, _ = _bits_fma(x, np.zeros(1), np.zeros(1), np.zeros(1))
+    np.testing.assert_array_equal(bits, x.view(np.uint64))
+    np.testing.assert_array_equal(back.view(np.uint64), x.view(np.uint64))
+    # a * b + c with one rounding: exact rational arithmetic, rounded once, is the reference
+    r = np.random.default_rng(1)
+    a = r.uniform(-1, 1, 2000)
+    b = r.uniform(-1, 1, 2000)
+    c = -a * b + r.uniform(-1e-17, 1e-17, 2000)           # cancellation: separate rounding would show
+    _, _, f = _bits_fma(x, a, b, c)
+    exact = np.array([float(Fraction(ai) * Fraction(bi) + Fraction(ci)) for ai, bi, ci in zip(a, b, c)])
+    np.testing.assert_array_equal(f, exact)
+    assert np.any(f != a * b + c)                           # the test can tell a fused result from two roundings
+
+
+def test_log_and_sincos_are_exact_to_rounding():
+    words = np.concatenate([np.random.default_rng(2).integers(0, 2 ** 64, 3000, dtype=np.uint64, endpoint=False),
+                            _edge_words()])
+    got = _parts(words)
+    worst_log = worst_trig = 0.0
+    for i, w in enumerate(words):
+        w = int(w)
+        u = mpmath.mpf((w >> 11) + 1) / 2 ** 53
+        ref = -mpmath.log(u)
+        if ref != 0:
+            worst_log = max(worst_log, abs(float((mpmath.mpf(got[i, 0]) - ref) / ref)))
+        else:
+            assert got[i, 0] == 0.0
+        theta = 2 * mpmath.pi * mpmath.mpf(w >> 11) / 2 ** 53
+        worst_trig = max(worst_trig, abs(float(mpmath.sin(theta)) - got[i, 1]),
+                         abs(float(mpmath.cos(theta)) - got[i, 2]))
+    assert worst_log < 2 * ULP1, worst_log / ULP1           # measured: 1.5 ulp
+    assert worst_trig < 1.5 * ULP1 / 2, worst_trig / ULP1   # absolute, on values of magnitude <= 1
+
+
 def test_normal_statistics():
     x = _draw(noise_seed(42, 0), 200_000)
     assert abs(x.mean()) < 5 * 1 / np.sqrt(x.size)
     assert abs(x.std() - 1) < 0.01
-    # Kolmogorov-Smirnov against N(0,1) and no lag-1 correlation
+    # Kolmogorov-Smirnov against N(0,1) and no lag-1 correlation (inside and across pairs)
     assert stats.kstest(x, "norm").pvalue > 1e-3
-    assert abs(np.corrcoef(x[:-1], x[1:])[0, 1]) < 0.01
+    assert abs(np.corrcoef(x[0::2], x[1::2])[0, 1]) < 0.01
+    assert abs(np.corrcoef(x[1:-1:2], x[2::2])[0, 1]) < 0.01
+    # the pair's squared radius is chi-squared with 2 degrees of freedom, its angle uniform
+    r2 = x[0::2] ** 2 + x[1::2] ** 2
+    assert stats.kstest(r2, "expon", args=(0, 2)).pvalue > 1e-3
+    assert stats.kstest(np.arctan2(x[1::2], x[0::2]), "uniform", args=(-np.pi, 2 * np.pi)).pvalue > 1e-3
 
 
-def test_ziggurat_layers_close():
-    # every layer has area v, and the top cap [0, x_top] x [f(x_top), 1] too: the constants close the recursion
-    from crmsim.kernels.rng import _ZF, _ZX, ZIGGURAT_LAYERS, ZIGGURAT_R, ZIGGURAT_V
-
-    top = _ZX[ZIGGURAT_LAYERS - 1]
-    assert abs(top * (1 - _ZF[ZIGGURAT_LAYERS - 1]) - ZIGGURAT_V) < 1e-11 * ZIGGURAT_V
-    base = ZIGGURAT_R * np.exp(-0.5 * ZIGGURAT_R ** 2) + np.sqrt(np.pi / 2) * stats.norm.sf(ZIGGURAT_R) * 2
-    assert abs(base - ZIGGURAT_V) < 1e-14
-    assert _ZX[ZIGGURAT_LAYERS] == 0.0 and np.all(np.diff(_ZX[1:]) < 0)
-
-
-def test_tail_and_wedge_paths_have_the_normal_probabilities():
-    # 4e6 variates: beyond r = 4.039 (tail path only) p = 5.4e-5; |z| in (2, 3) p = 0.0428; |z| < 0.5
-    from crmsim.kernels.rng import ZIGGURAT_R
-
+def test_tails_and_centre_have_the_normal_probabilities():
+    # 4e6 variates: |z| > 4: p = 6.3e-5; |z| in (2, 3): 0.0428; |z| < 0.5: 0.383; (3, 4): 2.6e-3
     x = _draw(noise_seed(7, 1), 4_000_000)
-    for lo, hi in ((ZIGGURAT_R, np.inf), (2.0, 3.0), (0.0, 0.5), (3.0, ZIGGURAT_R)):
+    for lo, hi in ((4.0, np.inf), (2.0, 3.0), (0.0, 0.5), (3.0, 4.0)):
         p = 2 * (stats.norm.sf(lo) - stats.norm.sf(hi))
         k = int(((np.abs(x) > lo) & (np.abs(x) <= hi)).sum())
         sd = np.sqrt(x.size * p * (1 - p))
         assert abs(k - x.size * p) < 5 * sd, (lo, hi, k, x.size * p)
+    assert np.abs(x).max() <= np.sqrt(2 * 53 * np.log(2))
 
 
-def test_main_stream_advances_one_word_per_normal():
-    # the property the lock-step lanes rely on: slow draws take their extra words from the auxiliary stream
-    from crmsim.kernels.rng import next_u64
-    import numba
-
+def test_stream_advances_one_word_per_normal_and_odd_counts():
     @numba.njit
     def advance(s, n):
         for _ in range(n):
-            next_u64(s)
+            rng.next_u64(s)
 
     s = noise_seed(3, 2)
     n = 50_000
@@ -71,5 +141,12 @@ def test_main_stream_advances_one_word_per_normal():
     fill_normals(t, out, n)
     ref = s.copy()
     advance(ref, n)
-    np.testing.assert_array_equal(t[:4], ref[:4])
-    assert not np.array_equal(t[4:], s[4:])      # some draws did need the auxiliary stream
+    np.testing.assert_array_equal(t, ref)
+    # an odd count takes a whole pair for its last variate and drops the pair's second
+    odd = np.empty(7)
+    t = s.copy()
+    fill_normals(t, odd, 7)
+    np.testing.assert_array_equal(odd, out[:7])
+    ref = s.copy()
+    advance(ref, 8)
+    np.testing.assert_array_equal(t, ref)

@@ -23,7 +23,7 @@ import numpy as np
 
 from .._jit import njit
 from .geo import nav_terms, radii, radii_sc
-from .rng import fill_normals, normal
+from .rng import fill_normals, normal_pair
 from .rotation import (dcm_to_euler, dcm_to_rotvec, euler_to_dcm, mat_mul, mat_mul_nt,
                        mat_vec, orthonormalize, platform_dcm, rot_small, rotvec_to_dcm, wrap_pi)
 
@@ -175,9 +175,9 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
     enc_nav : (n+1, 2) true platform angles the encoders read (rad)
     enc_model : (4,) encoder quantum A, B (rad, 0 = none) and white noise sigma A, B (rad);
         the navigation computer's projectile attitude uses the measured angles
-    enc_rng : uint64[8] encoder-noise state (rng.STATE_WORDS) (a stream of its own: IMU noise is unchanged by it)
+    enc_rng : uint64[4] encoder-noise state (rng.STATE_WORDS) (a stream of its own: IMU noise is unchanged by it)
     Mg, Ma : 3x3 sensor matrices I + diag(SF) + N;  bg, ba : constant biases (rad/s, m/s^2)
-    ep : error parameters (EP_* layout);  rng_state : uint64[8] noise state (rng.STATE_WORDS) (advanced)
+    ep : error parameters (EP_* layout);  rng_state : uint64[4] noise state (rng.STATE_WORDS) (advanced)
     div_bound_m : position error (m) beyond which the run is declared diverged
     err_every : evaluate the errors (statistics, divergence check) every err_every epochs, and at the end
     ts_every : record the time series every ts_every epochs (0: never) into ts_t, ts_e
@@ -352,8 +352,9 @@ def navigate(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep,
             a_m = enc_nav[k, 0]
             b_m = enc_nav[k, 1]
             if enc_model[2] > 0.0 or enc_model[3] > 0.0:
-                a_m += enc_model[2] * normal(enc_rng)
-                b_m += enc_model[3] * normal(enc_rng)
+                z_a, z_b = normal_pair(enc_rng)
+                a_m += enc_model[2] * z_a
+                b_m += enc_model[3] * z_b
             encoder_dcm(a_m, b_m, enc_model, Csb)
         else:
             platform_dcm(enc_nav[k, 0], enc_nav[k, 1], Csb)

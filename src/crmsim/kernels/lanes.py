@@ -14,10 +14,10 @@ vectorisable:
   series that are exact to rounding inside their ranges, with the ranges
   checked per lane; a lane outside them (large errors, a diverging run) is
   finished by the exact scalar code of ``kernels.ins``;
-* normals: the main-stream word and the ziggurat's fast path for all lanes at
-  once, six at a time; the 0.43 % of draws that miss it are finished lane by lane
-  from the lane's auxiliary stream (see ``kernels.rng``), so every draw gets
-  exactly the variates of the scalar generator;
+* normals: six at a time for all lanes at once, by the generator's own
+  branch-free Box-Muller code (``kernels.rng``: no table, no rejection, explicit
+  fused multiply-adds), so every draw gets exactly the variates of the scalar
+  generator;
 * everything the lane loops read or write lives in one buffer (and a uint64
   view of it): the compiler proves the rows independent and needs no runtime
   alias checks;
@@ -39,7 +39,7 @@ from .._jit import njit
 from .geo import nav_terms, radii, radii_sc
 from .ins import (EP_GM_A_SIG, EP_GM_G_SIG, EP_SIG_AW, EP_SIG_GW, NQ, Q_P3, S_FINAL, S_MAXABS, S_RMS,
                   STATUS_DIVERGED, encoder_dcm, evaluation_due, noise_setup, run_errors)
-from .rng import AUX, STATE_WORDS, fast_normal, normal, slow_normal
+from .rng import STATE_WORDS, normal_pair, normal_pair_from_words, xoshiro_step
 from .rotation import euler_to_dcm, orthonormalize, platform_dcm
 
 LANES = 8              # draws per tile: AVX-512 holds 8 doubles (AVX2: two vectors of 4)
@@ -82,22 +82,22 @@ R_ACT = R_MAXS + NQ    # 1 while the run goes on, 0 once diverged
 R_NERR = R_ACT + 1     # error evaluations so far
 R_STAT = R_NERR + 1
 R_TSTOP = R_STAT + 1
-R_REJ = R_TSTOP + 1    # bit m set: normal m of the block missed the fast path
+R_BAD = R_TSTOP + 1    # non-finite errors at this evaluation
 # uint64 rows (through a uint64 view of the same buffer)
-R_BAD = R_REJ + 1      # non-finite errors at this evaluation
-R_S = R_BAD + 1        # main xoshiro256** stream, 4 words
-R_BITS = R_S + 4       # the main-stream words of the current block of six normals
-NW = R_BITS + 6
-_POW2 = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
+R_S = R_BAD + 1        # xoshiro256** noise state, STATE_WORDS words
+NW = R_S + STATE_WORDS
 
-# shared truth of an error epoch, ET[n_ep, .]
+# shared truth of the i-th evaluation epoch, ET[i, .] (rows in evaluation order, nothing else:
+# the lanes read them front to back, so they stream from memory instead of missing the cache)
 E_CBN = 0              # true C_b^n (9)
 E_SC = 9               # sin, cos of true pitch, roll, yaw (6)
 E_RNH = 15             # R_N + h, cos(lat), R_M + h at the true position
 E_COSLAT = 16
 E_RMH = 17
 E_CSB = 18             # C_S2^b from the (noise-free, possibly quantised) encoder angles (9)
-NET = 27
+E_VEL = 27             # true velocity ENU (m/s) (3)
+E_POS = 30             # true lat, lon (rad), h (m) (3)
+NET = 33
 
 ROTVEC_SERIES_MAX = 1.0     # |phi|^2 (rad^2) up to which the exponential series is exact to rounding
 SMALL_ERROR_MAX = 0.01      # tan^2 of an error angle up to which the atan series is exact to rounding
@@ -201,19 +201,14 @@ def rot_series(c, s, x):
 
 
 @njit(inline="always")
-def _rotl(x, k):
-    return (x << np.uint64(k)) | (x >> np.uint64(64 - k))
+def lane_normals6(W, U, row):
+    """W[(row + m) * LANES + lane], m = 0..5 = the next six N(0, 1) of each lane's stream (three pairs).
 
-
-@njit(inline="always")
-def lane_normals6(W, U, row, aux):
-    """W[(row + m) * LANES + lane], m = 0..5 = the next six N(0, 1) of each lane's stream.
-
-    The main-stream words and the ziggurat's fast path run for all lanes at once
-    (vectorised: W and U are the work buffer and its uint64 view, so the
-    compiler sees one object); the few draws that miss the fast path are then
-    finished lane by lane from the lane's auxiliary stream (aux[lane * 8:][:8],
-    laid out as rng's state), in draw order: the result is exactly ``rng.normal``'s.
+    All lanes at once (vectorised: W and U are the work buffer and its uint64
+    view, so the compiler sees one object); the same words and arithmetic as
+    ``rng.normal_pair``, so the variates are exactly the scalar generator's.
+    The six steps are written out: a loop over them would stay a loop inside
+    the lane loop, and the lane loop would not vectorise.
     """
     L = LANES
     for j in range(L):
@@ -221,31 +216,19 @@ def lane_normals6(W, U, row, aux):
         s1 = U[(R_S + 1) * L + j]
         s2 = U[(R_S + 2) * L + j]
         s3 = U[(R_S + 3) * L + j]
-        missed = 0.0
-        for m in range(6):
-            r = _rotl(s1 * np.uint64(5), 7) * np.uint64(9)
-            t = s1 << np.uint64(17)
-            s2 ^= s0
-            s3 ^= s1
-            s1 ^= s2
-            s0 ^= s3
-            s2 ^= t
-            s3 = _rotl(s3, 45)
-            z, ok = fast_normal(r)
-            U[(R_BITS + m) * L + j] = r
-            W[(row + m) * L + j] = z
-            missed += 0.0 if ok else _POW2[m]
+        w0, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w1, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w2, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w3, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w4, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w5, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
         U[(R_S + 0) * L + j] = s0
         U[(R_S + 1) * L + j] = s1
         U[(R_S + 2) * L + j] = s2
         U[(R_S + 3) * L + j] = s3
-        W[R_REJ * L + j] = missed
-    for j in range(L):
-        if W[R_REJ * L + j] != 0.0:
-            mask = int(W[R_REJ * L + j])
-            for m in range(6):
-                if (mask >> m) & 1:
-                    W[(row + m) * L + j] = slow_normal(aux, U[(R_BITS + m) * L + j], j * STATE_WORDS)
+        W[(row + 0) * L + j], W[(row + 1) * L + j] = normal_pair_from_words(w0, w1)
+        W[(row + 2) * L + j], W[(row + 3) * L + j] = normal_pair_from_words(w2, w3)
+        W[(row + 4) * L + j], W[(row + 5) * L + j] = normal_pair_from_words(w4, w5)
 
 
 @njit(inline="always")
@@ -263,7 +246,7 @@ def _stat_update(W, q, j, act, first):
 
 
 @njit(inline="always")
-def _load_tile(lane_draw, Mg, bg, Ma, ba, ep, rng_states, W, U, aux):
+def _load_tile(lane_draw, Mg, bg, Ma, ba, ep, rng_states, W, U):
     """Per-lane constants and noise states of a tile; padding lanes (-1) copy lane 0's draw."""
     L = LANES
     for j in range(L):
@@ -281,22 +264,30 @@ def _load_tile(lane_draw, Mg, bg, Ma, ba, ep, rng_states, W, U, aux):
         W[P_APHI * L + j] = aphi
         W[P_GDRV * L + j] = g_drive
         W[P_ADRV * L + j] = a_drive
-        for w in range(4):
+        for w in range(STATE_WORDS):
             U[(R_S + w) * L + j] = rng_states[d, w]
-            aux[j * STATE_WORDS + AUX + w] = rng_states[d, AUX + w]
 
 
 @njit
-def error_epoch_truth(att, pos, enc_nav, enc_model, n, err_every, ts_every):
-    """ET[n_ep]: what the error evaluation after epoch n_ep needs of the truth (E_* layout).
+def error_epoch_truth(att, vel, pos, enc_nav, enc_model, n, err_every, ts_every):
+    """ET[i]: what the i-th error evaluation (error or time-series epoch) needs of the truth (E_* layout).
 
     The same for every draw, so computed once per setting instead of once per
-    tile; rows of epochs without an evaluation stay zero.  The epoch schedule
-    is the navigation's (two samples an epoch, a trailing single sample).
+    tile.  The epoch schedule is the navigation's (two samples an epoch, a
+    trailing single sample); rows follow it in order, one per evaluation epoch.
     """
-    ET = np.zeros((n // 2 + 2, NET))
+    n_rows = 0
+    n_ep = 0
+    k = 0
+    while k < n:
+        k += 2 if k + 2 <= n else 1
+        n_ep += 1
+        err_due, ts_due = evaluation_due(n_ep, k, n, err_every, ts_every)
+        n_rows += 1 if (err_due or ts_due) else 0
+    ET = np.zeros((max(n_rows, 1), NET))
     Cb = np.empty((3, 3))
     Cs = np.empty((3, 3))
+    i_ev = 0
     n_ep = 0
     k = 0
     while k < n:
@@ -309,19 +300,25 @@ def error_epoch_truth(att, pos, enc_nav, enc_model, n, err_every, ts_every):
         encoder_dcm(enc_nav[k, 0], enc_nav[k, 1], enc_model, Cs)
         for r in range(3):
             for c in range(3):
-                ET[n_ep, E_CBN + 3 * r + c] = Cb[r, c]
-                ET[n_ep, E_CSB + 3 * r + c] = Cs[r, c]
+                ET[i_ev, E_CBN + 3 * r + c] = Cb[r, c]
+                ET[i_ev, E_CSB + 3 * r + c] = Cs[r, c]
         for i in range(3):
-            ET[n_ep, E_SC + 2 * i] = math.sin(att[k, i])
-            ET[n_ep, E_SC + 2 * i + 1] = math.cos(att[k, i])
+            ET[i_ev, E_SC + 2 * i] = math.sin(att[k, i])
+            ET[i_ev, E_SC + 2 * i + 1] = math.cos(att[k, i])
+            ET[i_ev, E_VEL + i] = vel[k, i]
+            ET[i_ev, E_POS + i] = pos[k, i]
         rm_t, rn_t = radii(pos[k, 0])
-        ET[n_ep, E_RNH] = rn_t + pos[k, 2]
-        ET[n_ep, E_COSLAT] = math.cos(pos[k, 0])
-        ET[n_ep, E_RMH] = rm_t + pos[k, 2]
+        ET[i_ev, E_RNH] = rn_t + pos[k, 2]
+        ET[i_ev, E_COSLAT] = math.cos(pos[k, 0])
+        ET[i_ev, E_RMH] = rm_t + pos[k, 2]
+        i_ev += 1
     return ET
 
 
-@njit
+# contract: multiply-adds may fuse (one rounding instead of two; ~20 % fewer instructions in the step).
+# Results then differ from the scalar reference by rounding only, as the series already make them;
+# the noise generator is unaffected (its arithmetic is explicit fma), so its variates stay exact.
+@njit(fastmath={"contract"})
 def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep, rng_states, enc_model,
                   enc_rngs, div_bound_m, err_every, ts_every, ts_slot, ts_t, ts_e, ET, lane_draw, stats, status,
                   t_stop, n_ts):
@@ -344,7 +341,6 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
         W[R_ACT * L + j] = 1.0
         W[R_TSTOP * L + j] = n * h
     NTS = np.zeros(L, dtype=np.int64)
-    aux = np.zeros(L * STATE_WORDS, dtype=np.uint64)   # lane j's auxiliary stream: words j*8+AUX..+3
     Cm = np.empty((3, 3))
     Cbn_true = np.empty((3, 3))
     Cbn_nav = np.empty((3, 3))
@@ -357,7 +353,7 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
     es = np.empty(NQ)
     eul = np.empty(3)
 
-    _load_tile(lane_draw, Mg, bg, Ma, ba, ep, rng_states, W, U, aux)
+    _load_tile(lane_draw, Mg, bg, Ma, ba, ep, rng_states, W, U)
     # encoder-noise streams: private copies, so a padding lane never advances a real draw's stream
     ENC = np.zeros((L, STATE_WORDS), dtype=np.uint64)
     for j in range(L):
@@ -372,7 +368,7 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
             tile_ts = True
     if has_gm:
         # stationary start, drawn first from each stream (as ins.init_gauss_markov)
-        lane_normals6(W, U, R_Z, aux)
+        lane_normals6(W, U, R_Z)
         for j in range(L):
             gsig = ep[lane_draw[j] if lane_draw[j] >= 0 else d0, EP_GM_G_SIG]
             asig = ep[lane_draw[j] if lane_draw[j] >= 0 else d0, EP_GM_A_SIG]
@@ -410,6 +406,7 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
                 NTS[j] = 1
 
     c23 = 2.0 / 3.0
+    i_ev = 0
     n_ep = 0
     k = 0
     while k < n:
@@ -421,13 +418,13 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
         # (constant rows at every call: a runtime row would hide from the compiler that the
         # normals' rows never overlap the generator state, and the loop would stay scalar)
         if has_white:
-            lane_normals6(W, U, R_Z, aux)
+            lane_normals6(W, U, R_Z)
         if has_gm:
-            lane_normals6(W, U, R_Z + 6, aux)
+            lane_normals6(W, U, R_Z + 6)
         if two and has_white:
-            lane_normals6(W, U, R_Z + Z_PER_SAMPLE, aux)
+            lane_normals6(W, U, R_Z + Z_PER_SAMPLE)
         if two and has_gm:
-            lane_normals6(W, U, R_Z + Z_PER_SAMPLE + 6, aux)
+            lane_normals6(W, U, R_Z + Z_PER_SAMPLE + 6)
         # ideal increments of the epoch, shared by all lanes
         d1x, d1y, d1z = dth[k, 0], dth[k, 1], dth[k, 2]
         u1x, u1y, u1z = dv[k, 0], dv[k, 1], dv[k, 2]
@@ -612,39 +609,41 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
                 W[X_CL * L + j] = math.cos(W[X_P * L + j])
 
         err_due, ts_due = evaluation_due(n_ep, k, n, err_every, ts_every)
+        if not (err_due or ts_due):
+            continue
+        i_ev += 1                    # ET's rows count every evaluation epoch, with or without this tile's
+        e = i_ev - 1
         ts_due = ts_due and tile_ts
         if not (err_due or ts_due):
             continue
 
         # --- errors at epoch k: shared truth, then all lanes, then the lanes outside the series ranges
-        for r in range(3):
-            for c in range(3):
-                Cbn_true[r, c] = ET[n_ep, E_CBN + 3 * r + c]
         if not enc_noise:
             for j in range(L):
                 for m in range(9):
-                    W[(R_CSB + m) * L + j] = ET[n_ep, E_CSB + m]
+                    W[(R_CSB + m) * L + j] = ET[e, E_CSB + m]
         else:
             for j in range(L):
                 a_m = enc_nav[k, 0]
                 b_m = enc_nav[k, 1]
-                a_m += enc_model[2] * normal(ENC[j])
-                b_m += enc_model[3] * normal(ENC[j])
+                z_a, z_b = normal_pair(ENC[j])
+                a_m += enc_model[2] * z_a
+                b_m += enc_model[3] * z_b
                 encoder_dcm(a_m, b_m, enc_model, Csb)
                 for r in range(3):
                     for c in range(3):
                         W[(R_CSB + 3 * r + c) * L + j] = Csb[r, c]
-        t00, t01, t02 = Cbn_true[0, 0], Cbn_true[0, 1], Cbn_true[0, 2]
-        t10, t11, t12 = Cbn_true[1, 0], Cbn_true[1, 1], Cbn_true[1, 2]
-        t20, t21, t22 = Cbn_true[2, 0], Cbn_true[2, 1], Cbn_true[2, 2]
-        sth, cth = ET[n_ep, E_SC + 0], ET[n_ep, E_SC + 1]
-        sga, cga = ET[n_ep, E_SC + 2], ET[n_ep, E_SC + 3]
-        sps, cps = ET[n_ep, E_SC + 4], ET[n_ep, E_SC + 5]
-        vtE, vtN, vtU = vel[k, 0], vel[k, 1], vel[k, 2]
-        lat_t, lon_t, h_t = pos[k, 0], pos[k, 1], pos[k, 2]
-        rnh = ET[n_ep, E_RNH]
-        coslat = ET[n_ep, E_COSLAT]
-        rmh = ET[n_ep, E_RMH]
+        t00, t01, t02 = ET[e, E_CBN + 0], ET[e, E_CBN + 1], ET[e, E_CBN + 2]
+        t10, t11, t12 = ET[e, E_CBN + 3], ET[e, E_CBN + 4], ET[e, E_CBN + 5]
+        t20, t21, t22 = ET[e, E_CBN + 6], ET[e, E_CBN + 7], ET[e, E_CBN + 8]
+        sth, cth = ET[e, E_SC + 0], ET[e, E_SC + 1]
+        sga, cga = ET[e, E_SC + 2], ET[e, E_SC + 3]
+        sps, cps = ET[e, E_SC + 4], ET[e, E_SC + 5]
+        vtE, vtN, vtU = ET[e, E_VEL + 0], ET[e, E_VEL + 1], ET[e, E_VEL + 2]
+        lat_t, lon_t, h_t = ET[e, E_POS + 0], ET[e, E_POS + 1], ET[e, E_POS + 2]
+        rnh = ET[e, E_RNH]
+        coslat = ET[e, E_COSLAT]
+        rmh = ET[e, E_RMH]
         for j in range(L):
             c00, c01, c02, c10, c11, c12, c20, c21, c22 = load9(W, X_C, j)
             s00, s01, s02, s10, s11, s12, s20, s21, s22 = load9(W, R_CSB, j)
@@ -708,6 +707,7 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
                 # outside the series ranges (large errors, non-finite state): the exact scalar forms
                 for r in range(3):
                     for c in range(3):
+                        Cbn_true[r, c] = ET[e, E_CBN + 3 * r + c]
                         Cm[r, c] = W[(X_C + 3 * r + c) * L + j]
                         Csb[r, c] = W[(R_CSB + 3 * r + c) * L + j]
                 for r in range(3):
@@ -773,9 +773,8 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
         status[d] = int(W[R_STAT * L + j])
         t_stop[d] = W[R_TSTOP * L + j]
         n_ts[d] = NTS[j]
-        for w in range(4):
+        for w in range(STATE_WORDS):
             rng_states[d, w] = U[(R_S + w) * L + j]
-            rng_states[d, AUX + w] = aux[j * STATE_WORDS + AUX + w]
         for w in range(STATE_WORDS):
             enc_rngs[d, w] = ENC[j, w]
 
@@ -785,7 +784,7 @@ def navigate_tiles(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, b
                    enc_rngs, div_bound_m, err_every, ts_every, ts_slot, ts_t, ts_e, tiles, stats, status, t_stop,
                    n_ts):
     """All tiles (rows of ``tiles``: int64[n_tiles, LANES] draw indices, -1 = padding) in parallel."""
-    ET = error_epoch_truth(att, pos, enc_nav, enc_model, dth.shape[0], err_every, ts_every)
+    ET = error_epoch_truth(att, vel, pos, enc_nav, enc_model, dth.shape[0], err_every, ts_every)
     for t in prange(tiles.shape[0]):
         navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep, rng_states, enc_model,
                       enc_rngs, div_bound_m, err_every, ts_every, ts_slot, ts_t, ts_e, ET, tiles[t], stats, status,

@@ -1,27 +1,72 @@
-"""Per-draw noise generator for numba kernels: xoshiro256** with ziggurat normals.
+"""Per-draw noise generator for numba kernels: xoshiro256** words, Box-Muller normals.
 
-Each run owns an 8-word state, seeded from numpy's SeedSequence keyed by
-(study seed, draw id), so a run's noise depends on nothing but its draw: not on
-the order of execution, the chunking or the thread count.
+Each run owns a 4-word xoshiro256** state, seeded from numpy's SeedSequence
+keyed by (study seed, draw id), so a run's noise depends on nothing but its
+draw: not on the order of execution, the chunking or the thread count.
 
-The state holds two xoshiro256** streams.  Every normal takes exactly one
-64-bit word of the main stream (words 0-3): layer index, sign and abscissa of
-the ziggurat.  The rare draws that miss the fast path (0.43 %) take whatever
-else they need (wedge test, tail, restart) from the auxiliary stream (words
-4-7).  So the main stream advances one word per normal whatever happens, and
-the lock-step lanes of ``kernels.lanes`` can draw the fast path of every lane
-at once and repair the few slow draws afterwards, in place, with results
-identical to this scalar generator.  Each normal is a function of fresh,
-independent uniform bits, so the variates are exactly N(0, 1) and independent.
+Normals come in pairs, two 64-bit words a pair (Box-Muller):
+
+    z0 = r cos(theta), z1 = r sin(theta),  r = sqrt(-2 ln u1),  theta = 2 pi u2,
+
+with u1 = (k1 + 1) 2^-53 in (0, 1] and u2 = k2 2^-53 in [0, 1) from the top 53
+bits k of each word.  The logarithm, sine and cosine are hand-made (no libm, no
+table, no branch, no rejection), which is what lets the lock-step lanes of
+``kernels.lanes`` vectorise them:
+
+* ln u1: exponent and mantissa of the exactly converted integer k1 + 1 (a bit
+  cast), ln m = 2 atanh(f / (2 + f)) by its series for m in [sqrt(1/2), sqrt(2)),
+  k ln 2 in two parts; error <= 1.5 ulp (tests: against mpmath);
+* sin, cos of theta: the top bits of the word are the quadrant and the half
+  quadrant, the next 50 bits the angle within it, so there is no range
+  reduction to lose accuracy; Taylor series on [0, pi/4]; error <= 1 ulp.
+
+Every multiply-add in them is an explicit fused multiply-add (``fma``), so the
+generator's rounding is fixed by IEEE arithmetic alone: a scalar caller and a
+vectorised one, with or without the compiler's ``contract`` flag, get the same
+bits.  The variates are N(0, 1) to double precision; |z| <= sqrt(2 ln 2^53) =
+8.57 (the mass beyond is 1e-17).
 """
 import math
 
 import numpy as np
+from llvmlite import ir
+from numba.core import types
+from numba.extending import intrinsic
 
 from .._jit import njit
 
-_TWO_PI = 2.0 * math.pi
+STATE_WORDS = 4     # one xoshiro256** stream
 _INV_2_53 = 1.0 / 9007199254740992.0
+
+
+@intrinsic
+def f64_to_bits(typingctx, x):
+    """The IEEE-754 bits of a float64, as uint64 (a bit cast: vectorises, unlike a memory view)."""
+    sig = types.uint64(types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+    return sig, codegen
+
+
+@intrinsic
+def bits_to_f64(typingctx, x):
+    """The float64 with the given IEEE-754 bits (uint64)."""
+    sig = types.float64(types.uint64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+    return sig, codegen
+
+
+@intrinsic
+def fma(typingctx, a, b, c):
+    """a * b + c rounded once (llvm.fma: a hardware FMA where there is one, else an exact library call)."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.fma(args[0], args[1], args[2])
+    return sig, codegen
 
 
 @njit(inline="always")
@@ -29,22 +74,25 @@ def _rotl(x, k):
     return (x << np.uint64(k)) | (x >> np.uint64(64 - k))
 
 
-STATE_WORDS = 8     # main stream (0-3), auxiliary stream (4-7)
-AUX = 4             # offset of the auxiliary stream
+@njit(inline="always")
+def xoshiro_step(s0, s1, s2, s3):
+    """One xoshiro256** step on a state held in four scalars: (64 random bits, new s0..s3)."""
+    result = _rotl(s1 * np.uint64(5), 7) * np.uint64(9)
+    t = s1 << np.uint64(17)
+    s2 ^= s0
+    s3 ^= s1
+    s1 ^= s2
+    s0 ^= s3
+    s2 ^= t
+    s3 = _rotl(s3, 45)
+    return result, s0, s1, s2, s3
 
 
 @njit(inline="always")
 def next_u64(s, o=0):
     """Advance the xoshiro256** state s[o:o+4] (uint64) and return 64 random bits."""
-    result = _rotl(s[o + 1] * np.uint64(5), 7) * np.uint64(9)
-    t = s[o + 1] << np.uint64(17)
-    s[o + 2] ^= s[o + 0]
-    s[o + 3] ^= s[o + 1]
-    s[o + 1] ^= s[o + 2]
-    s[o + 0] ^= s[o + 3]
-    s[o + 2] ^= t
-    s[o + 3] = _rotl(s[o + 3], 45)
-    return result
+    r, s[o], s[o + 1], s[o + 2], s[o + 3] = xoshiro_step(s[o], s[o + 1], s[o + 2], s[o + 3])
+    return r
 
 
 @njit(inline="always")
@@ -53,92 +101,117 @@ def uniform(s, o=0):
     return float(next_u64(s, o) >> np.uint64(11)) * _INV_2_53
 
 
-# A 1024-layer ziggurat: 99.57 % of draws take the fast path (256 layers: 98.5 %), which matters
-# to the lock-step lanes, where every slow draw is finished by scalar code.  r and v close the
-# recursion below (top cap area = v); found by bisection in 40-digit arithmetic (the same
-# solver reproduces Marsaglia & Tsang's 256-layer r = 3.6541528853610088).
-ZIGGURAT_LAYERS = 1024
-ZIGGURAT_R = 4.0388498461095045227
-ZIGGURAT_V = 1.2263246463530880729e-3
-
-
-def _ziggurat_tables(n_layers=ZIGGURAT_LAYERS, r=ZIGGURAT_R, v=ZIGGURAT_V):
-    """Layer edges x_i of the normal ziggurat with n_layers layers of area v each.
-
-    Layer 0 is the base strip (width v/f(r), tail beyond r); layer i >= 1 spans
-    heights f(x_i)..f(x_i+1) over [0, x_i]; every layer has area v.
-    """
-    f = lambda x: math.exp(-0.5 * x * x)  # noqa: E731
-    x = np.zeros(n_layers + 1)
-    x[0] = v / f(r)
-    x[1] = r
-    for i in range(1, n_layers - 1):
-        x[i + 1] = math.sqrt(-2.0 * math.log(v / x[i] + f(x[i])))
-    x[n_layers] = 0.0
-    fx = np.exp(-0.5 * x * x)
-    ratio = x[1:] / x[:-1]
-    return x, fx, ratio
-
-
-_ZX, _ZF, _ZRATIO = _ziggurat_tables()
-_ZR = ZIGGURAT_R
-_ZMASK = ZIGGURAT_LAYERS - 1     # layer index: bits 0-9; sign: bit 10; abscissa: bits 11-63
+# ln 2 split so that k * LN2_HI is exact for |k| < 2^11 (fdlibm's split)
+_LN2_HI = 6.93147180369123816490e-01
+_LN2_LO = 1.90821492927058770002e-10
+_SQRT2 = 1.4142135623730951
+_MANT_BITS = np.uint64((1 << 52) - 1)
+_EXP_ONE = np.uint64(1023 << 52)       # exponent field of [1, 2)
+_EXP_HALF = np.uint64(1022 << 52)      # exponent field of [1/2, 1)
+# 2 atanh(s) = 2 s (1 + s^2/3 + s^4/5 + ...): with s^2 <= (3 - 2 sqrt 2)^2 = 0.0294 the first omitted
+# term, s^22/23, is below 3e-19 of the sum
+_A3, _A5, _A7, _A9, _A11, _A13, _A15, _A17, _A19, _A21 = (1.0 / 3, 1.0 / 5, 1.0 / 7, 1.0 / 9, 1.0 / 11, 1.0 / 13,
+                                                          1.0 / 15, 1.0 / 17, 1.0 / 19, 1.0 / 21)
 
 
 @njit(inline="always")
-def fast_normal(bits):
-    """(value, accepted) of the ziggurat's fast path for one 64-bit word.
+def neg_log_unit(w):
+    """-ln(u) for u = ((w >> 11) + 1) 2^-53 in (0, 1] (w: a uint64 word)."""
+    k = float((w >> np.uint64(11)) + np.uint64(1))        # exact: an integer <= 2^53
+    b = f64_to_bits(k)
+    mant = b & _MANT_BITS
+    e = np.int64(b >> np.uint64(52)) - 1023 - 53            # u = 2^e m, m in [1, 2)
+    m = bits_to_f64(mant | _EXP_ONE)
+    big = m > _SQRT2
+    m = bits_to_f64(mant | _EXP_HALF) if big else m        # m in [sqrt(1/2), sqrt(2))
+    e = e + 1 if big else e
+    f = m - 1.0                                            # exact (Sterbenz)
+    s = f / (2.0 + f)
+    z = s * s
+    p = fma(z, _A21, _A19)
+    p = fma(z, p, _A17)
+    p = fma(z, p, _A15)
+    p = fma(z, p, _A13)
+    p = fma(z, p, _A11)
+    p = fma(z, p, _A9)
+    p = fma(z, p, _A7)
+    p = fma(z, p, _A5)
+    p = fma(z, p, _A3)
+    two_s = 2.0 * s
+    ln_m = fma(two_s * z, p, two_s)
+    ef = float(e)
+    return -fma(ef, _LN2_HI, fma(ef, _LN2_LO, ln_m))
 
-    Bits 0-9 pick the layer, bit 10 the sign, bits 11-63 the abscissa; accepted
-    (99.57 %) means the point lies inside the layer's rectangle and the value is final.
-    """
-    i = bits & np.uint64(_ZMASK)
-    u = float(bits >> np.uint64(11)) * _INV_2_53
-    sign = 1.0 if (bits >> np.uint64(10)) & np.uint64(1) else -1.0
-    return sign * u * _ZX[i], u < _ZRATIO[i]
 
-
-@njit
-def slow_normal(s, bits, base=0):
-    """Finish a draw whose main-stream word ``bits`` missed the fast path, with the auxiliary stream.
-
-    The state is s[base:base + STATE_WORDS] (base lets lanes keep all their states in one flat
-    array: no array view, hence no reference counting, per slow draw).
-    """
-    o = base + AUX
-    while True:
-        i = int(bits & np.uint64(_ZMASK))
-        sign = 1.0 if (bits >> np.uint64(10)) & np.uint64(1) else -1.0
-        u = float(bits >> np.uint64(11)) * _INV_2_53
-        if u < _ZRATIO[i]:
-            return sign * u * _ZX[i]
-        x = u * _ZX[i]
-        if i == 0:
-            # tail beyond r (Marsaglia's method)
-            while True:
-                xt = -math.log(1.0 - uniform(s, o)) / _ZR
-                yt = -math.log(1.0 - uniform(s, o))
-                if 2.0 * yt > xt * xt:
-                    return sign * (_ZR + xt)
-        # wedge between x_{i+1} and x_i
-        y = _ZF[i] + uniform(s, o) * (_ZF[i + 1] - _ZF[i])
-        if y < math.exp(-0.5 * x * x):
-            return sign * x
-        bits = next_u64(s, o)
+_PI4_2_50 = (math.pi / 4.0) * 2.0 ** -50
+_F50 = np.uint64((1 << 50) - 1)
+_TWO50 = np.uint64(1 << 50)
+# Taylor coefficients of sin t / t - 1 (in t^2) and cos t - 1 on [0, pi/4]: first omitted terms
+# t^17/17! and t^18/18! are below 7e-17 and 3e-18
+_S3, _S5, _S7, _S9, _S11, _S13, _S15 = (-1.0 / 6, 1.0 / 120, -1.0 / 5040, 1.0 / 362880, -1.0 / 39916800,
+                                        1.0 / 6227020800, -1.0 / 1307674368000)
+_C2, _C4, _C6, _C8, _C10, _C12, _C14, _C16 = (-0.5, 1.0 / 24, -1.0 / 720, 1.0 / 40320, -1.0 / 3628800,
+                                              1.0 / 479001600, -1.0 / 87178291200, 1.0 / 20922789888000)
 
 
 @njit(inline="always")
-def normal(s):
-    """One N(0, 1) variate from the 8-word state s (see the module docstring)."""
-    bits = next_u64(s)
-    z, ok = fast_normal(bits)
-    if ok:
-        return z
-    return slow_normal(s, bits)
+def sincos_turn(w):
+    """(sin, cos) of theta = 2 pi (w >> 11) 2^-53 (w: a uint64 word).
+
+    Bits 63-62: quadrant; bit 61: which half of it; bits 60-11: the angle within
+    the half (50 bits).  In the upper half the angle is measured from the
+    quadrant's end (exact integer complement) and sine and cosine swap.
+    """
+    quadrant = w >> np.uint64(62)
+    upper = (w >> np.uint64(61)) & np.uint64(1)
+    frac = (w >> np.uint64(11)) & _F50
+    frac = (_TWO50 - frac) if upper else frac
+    t = float(frac) * _PI4_2_50                            # [0, pi/4]
+    t2 = t * t
+    p = fma(t2, _S15, _S13)
+    p = fma(t2, p, _S11)
+    p = fma(t2, p, _S9)
+    p = fma(t2, p, _S7)
+    p = fma(t2, p, _S5)
+    p = fma(t2, p, _S3)
+    sin_t = fma(t * t2, p, t)
+    q = fma(t2, _C16, _C14)
+    q = fma(t2, q, _C12)
+    q = fma(t2, q, _C10)
+    q = fma(t2, q, _C8)
+    q = fma(t2, q, _C6)
+    q = fma(t2, q, _C4)
+    q = fma(t2, q, _C2)
+    cos_t = fma(t2, q, 1.0)
+    s = cos_t if upper else sin_t                          # angle within the quadrant
+    c = sin_t if upper else cos_t
+    odd = quadrant & np.uint64(1)
+    s1 = c if odd else s                                   # + quarter turns
+    c1 = -s if odd else c
+    flip = (quadrant >> np.uint64(1)) != np.uint64(0)      # + half turn
+    return (-s1 if flip else s1), (-c1 if flip else c1)
+
+
+@njit(inline="always")
+def normal_pair_from_words(w1, w2):
+    """Two independent N(0, 1) from two uint64 words (Box-Muller, see the module docstring)."""
+    r = math.sqrt(2.0 * neg_log_unit(w1))
+    s, c = sincos_turn(w2)
+    return r * c, r * s
+
+
+@njit(inline="always")
+def normal_pair(s):
+    """The next two N(0, 1) variates of the stream s (uint64[4], advanced by two words)."""
+    w1 = next_u64(s)
+    w2 = next_u64(s)
+    return normal_pair_from_words(w1, w2)
 
 
 @njit
 def fill_normals(s, out, n):
-    """out[0:n] = independent N(0, 1) variates."""
-    for i in range(n):
-        out[i] = normal(s)
+    """out[0:n] = independent N(0, 1) variates, in pairs (an odd n drops the last pair's second)."""
+    for i in range(0, n - 1, 2):
+        out[i], out[i + 1] = normal_pair(s)
+    if n % 2 == 1:
+        out[n - 1] = normal_pair(s)[0]
