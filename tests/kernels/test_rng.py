@@ -1,6 +1,4 @@
 """The per-draw noise generator: reproducible streams, exact-to-rounding Box-Muller parts, N(0, 1) statistics."""
-from fractions import Fraction
-
 import mpmath
 import numba
 import numpy as np
@@ -31,19 +29,6 @@ def _parts(words):
     return out
 
 
-@numba.njit
-def _bits_fma(x, a, b, c):
-    out_bits = np.empty(x.shape[0], dtype=np.uint64)
-    back = np.empty(x.shape[0])
-    f = np.empty(a.shape[0])
-    for i in range(x.shape[0]):
-        out_bits[i] = rng.f64_to_bits(x[i])
-        back[i] = rng.bits_to_f64(out_bits[i])
-    for i in range(a.shape[0]):
-        f[i] = rng.fma(a[i], b[i], c[i])
-    return out_bits, back, f
-
-
 def _edge_words():
     """Words at the generator's boundaries: extreme u, mantissa near sqrt(2), quadrant and half edges."""
     w = [0, 2 ** 64 - 1, 2 ** 11, 2 ** 63, 2 ** 62, 2 ** 61, 3 * 2 ** 62, 2 ** 62 - 2 ** 11, 2 ** 61 - 2 ** 11]
@@ -65,22 +50,6 @@ def test_same_seed_same_stream_and_different_seeds_differ():
     d = _draw(noise_seed(1, 3), 1000)
     np.testing.assert_array_equal(a, b)
     assert not np.allclose(a, c) and not np.allclose(a, d)
-
-
-def test_bit_cast_and_fma_intrinsics():
-    x = np.array([0.0, -0.0, 1.0, -2.5, np.pi, 1e-310, np.inf, 2.0 ** 53])
-    bits, back, _ = _bits_fma(x, np.zeros(1), np.zeros(1), np.zeros(1))
-    np.testing.assert_array_equal(bits, x.view(np.uint64))
-    np.testing.assert_array_equal(back.view(np.uint64), x.view(np.uint64))
-    # a * b + c with one rounding: exact rational arithmetic, rounded once, is the reference
-    r = np.random.default_rng(1)
-    a = r.uniform(-1, 1, 2000)
-    b = r.uniform(-1, 1, 2000)
-    c = -a * b + r.uniform(-1e-17, 1e-17, 2000)           # cancellation: separate rounding would show
-    _, _, f = _bits_fma(x, a, b, c)
-    exact = np.array([float(Fraction(ai) * Fraction(bi) + Fraction(ci)) for ai, bi, ci in zip(a, b, c)])
-    np.testing.assert_array_equal(f, exact)
-    assert np.any(f != a * b + c)                           # the test can tell a fused result from two roundings
 
 
 def test_log_and_sincos_are_exact_to_rounding():

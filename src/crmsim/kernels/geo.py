@@ -106,3 +106,35 @@ def nav_terms(sl, cl, h, vE, vN, model):
     g = g0 * (1.0 - 2.0 / A * (1.0 + F + M_RATIO - 2.0 * F * s2) * h + 3.0 * h * h / (A * A))
     return (rm, rn, g, OMEGA_IE * cl, OMEGA_IE * sl,
             -vN / (rm + h), vE / (rn + h), vE * sl / (cl * (rn + h)))
+
+
+@njit(inline="always")
+def nav_terms_few_divisions(sl, cl, h, vE, vN, model):
+    """nav_terms with one square root and two divisions, plus what the position step needs.
+
+    The lane kernel's form (vector division and square root are its slowest
+    instructions): 1/sqrt(w) gives R_N, R_M and g by multiplication, and one
+    reciprocal of (R_M + h)(R_N + h) cos(lat) gives the three reciprocals the
+    rates need.  Equal to nav_terms to rounding.  Returns nav_terms' eight values,
+    then 1/(R_M + h) (1/m) and dR_N/dlat (m/rad).
+    """
+    w = 1.0 - E2 * sl * sl
+    isw = 1.0 / math.sqrt(w)
+    iw = isw * isw
+    rn = A * isw
+    rm = rn * (1.0 - E2) * iw
+    drn_dlat = rn * E2 * sl * cl * iw
+    a = rm + h
+    b = rn + h
+    ab = a * b
+    r = 1.0 / (ab * cl)
+    inv_a = b * cl * r
+    inv_b = a * cl * r
+    inv_c = ab * r
+    if model == EARTH_SIMPLIFIED:
+        return rm, rn, G_SIMPLIFIED, 0.0, 0.0, 0.0, 0.0, 0.0, inv_a, drn_dlat
+    s2 = sl * sl
+    g0 = GE * (1.0 + K_SOMIGLIANA * s2) * isw
+    g = g0 * (1.0 - 2.0 / A * (1.0 + F + M_RATIO - 2.0 * F * s2) * h + 3.0 * h * h / (A * A))
+    return (rm, rn, g, OMEGA_IE * cl, OMEGA_IE * sl,
+            -vN * inv_a, vE * inv_b, vE * sl * inv_b * inv_c, inv_a, drn_dlat)

@@ -23,6 +23,7 @@ import numpy as np
 
 from .._jit import njit
 from .geo import nav_terms, radii, radii_sc
+from .fp import fma
 from .rng import fill_normals, normal_pair
 from .rotation import (dcm_to_euler, dcm_to_rotvec, euler_to_dcm, mat_mul, mat_mul_nt,
                        mat_vec, orthonormalize, platform_dcm, rot_small, rotvec_to_dcm, wrap_pi)
@@ -127,6 +128,23 @@ def init_gauss_markov(rng_state, z, gsig, asig, gm_g, gm_a):
 
 
 @njit(inline="always")
+def sensor_axis(m0, m1, m2, x, y, z, bias, h, sigma, noise):
+    """One axis of a sensor increment: (m0, m1, m2) . (x, y, z) + (bias * h + sigma * noise).
+
+    Written in explicit fused multiply-adds, so its rounding is fixed: the lanes
+    (compiled with contraction) and the scalar kernels report the same increments
+    bit for bit, and --save-imu writes exactly what the navigation saw.
+    """
+    return fma(m0, x, fma(m1, y, m2 * z)) + fma(sigma, noise, bias * h)
+
+
+@njit(inline="always")
+def markov_step(phi, b, drive, noise):
+    """A first-order Gauss-Markov bias one sample on: phi * b + drive * noise (rounding fixed as sensor_axis)."""
+    return fma(drive, noise, phi * b)
+
+
+@njit(inline="always")
 def measure_sample(dth_j, dv_j, Mg, bg, Ma, ba, h, sig_gw, sig_aw, has_white, has_gm,
                    gm_g, gm_a, gphi, aphi, g_drive, a_drive, rng_state, z, out_a, out_v):
     """One IMU sample as the sensor reports it: M @ true + bias * h + white noise.
@@ -139,16 +157,16 @@ def measure_sample(dth_j, dv_j, Mg, bg, Ma, ba, h, sig_gw, sig_aw, has_white, ha
     else:
         for i in range(6):
             z[i] = 0.0
-    mat_vec(Mg, dth_j, out_a)
-    mat_vec(Ma, dv_j, out_v)
+    tx, ty, tz = dth_j[0], dth_j[1], dth_j[2]
+    ux, uy, uz = dv_j[0], dv_j[1], dv_j[2]
     for i in range(3):
-        out_a[i] += (bg[i] + gm_g[i]) * h + sig_gw * z[i]
-        out_v[i] += (ba[i] + gm_a[i]) * h + sig_aw * z[3 + i]
+        out_a[i] = sensor_axis(Mg[i, 0], Mg[i, 1], Mg[i, 2], tx, ty, tz, bg[i] + gm_g[i], h, sig_gw, z[i])
+        out_v[i] = sensor_axis(Ma[i, 0], Ma[i, 1], Ma[i, 2], ux, uy, uz, ba[i] + gm_a[i], h, sig_aw, z[3 + i])
     if has_gm:
         fill_normals(rng_state, z, 6)
         for i in range(3):
-            gm_g[i] = gphi * gm_g[i] + g_drive * z[i]
-            gm_a[i] = aphi * gm_a[i] + a_drive * z[3 + i]
+            gm_g[i] = markov_step(gphi, gm_g[i], g_drive, z[i])
+            gm_a[i] = markov_step(aphi, gm_a[i], a_drive, z[3 + i])
 
 
 @njit

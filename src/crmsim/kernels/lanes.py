@@ -36,9 +36,9 @@ import numpy as np
 from numba import prange
 
 from .._jit import njit
-from .geo import nav_terms, radii, radii_sc
+from .geo import nav_terms_few_divisions, radii
 from .ins import (EP_GM_A_SIG, EP_GM_G_SIG, EP_SIG_AW, EP_SIG_GW, NQ, Q_P3, S_FINAL, S_MAXABS, S_RMS,
-                  STATUS_DIVERGED, encoder_dcm, evaluation_due, noise_setup, run_errors)
+                  STATUS_DIVERGED, encoder_dcm, evaluation_due, markov_step, noise_setup, run_errors, sensor_axis)
 from .rng import STATE_WORDS, normal_pair, normal_pair_from_words, xoshiro_step
 from .rotation import euler_to_dcm, orthonormalize, platform_dcm
 
@@ -164,22 +164,22 @@ def load3(W, row, j):
 
 @njit(inline="always")
 def measured3(m00, m01, m02, m10, m11, m12, m20, m21, m22, x, y, z, bx, by, bz, h, sigma, W, zrow, j):
-    """One sensor triad's increment as ins.measure_sample forms it: M @ ideal + (bias * h + sigma * z).
+    """One sensor triad's increment as ins.measure_sample forms it (ins.sensor_axis, the same bits).
 
     (bx, by, bz): constant plus Gauss-Markov bias; z: the lane's normals in rows zrow..zrow+2.
     """
     L = LANES
-    return ((m00 * x + m01 * y + m02 * z) + (bx * h + sigma * W[zrow * L + j]),
-            (m10 * x + m11 * y + m12 * z) + (by * h + sigma * W[(zrow + 1) * L + j]),
-            (m20 * x + m21 * y + m22 * z) + (bz * h + sigma * W[(zrow + 2) * L + j]))
+    return (sensor_axis(m00, m01, m02, x, y, z, bx, h, sigma, W[zrow * L + j]),
+            sensor_axis(m10, m11, m12, x, y, z, by, h, sigma, W[(zrow + 1) * L + j]),
+            sensor_axis(m20, m21, m22, x, y, z, bz, h, sigma, W[(zrow + 2) * L + j]))
 
 
 @njit(inline="always")
 def markov3(phi, drive, bx, by, bz, W, zrow, j):
     """One step of a triad's first-order Gauss-Markov bias, driven by normals in rows zrow..zrow+2."""
     L = LANES
-    return (phi * bx + drive * W[zrow * L + j], phi * by + drive * W[(zrow + 1) * L + j],
-            phi * bz + drive * W[(zrow + 2) * L + j])
+    return (markov_step(phi, bx, drive, W[zrow * L + j]), markov_step(phi, by, drive, W[(zrow + 1) * L + j]),
+            markov_step(phi, bz, drive, W[(zrow + 2) * L + j]))
 
 
 @njit(inline="always")
@@ -518,7 +518,8 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
                 latm = P0
                 hm = P2
             clm, slm = rot_series(cl, sl, latm - P0)
-            rm, rn, g, ie1, ie2, en0, en1, en2 = nav_terms(slm, clm, hm, vEm, vNm, model)
+            rm, rn, g, ie1, ie2, en0, en1, en2, inv_rmh, drn_dlat = nav_terms_few_divisions(slm, clm, hm, vEm,
+                                                                                             vNm, model)
             zx = (0.0 + en0) * T
             zy = (ie1 + en1) * T
             zz = (ie2 + en2) * T
@@ -572,9 +573,15 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
             # --- position (trapezoidal, mid-point radii)
             nP2 = P2 + 0.5 * (VU + nVU) * T
             hbar = 0.5 * (P2 + nP2)
-            nP0 = P0 + 0.5 * (VN + nVN) * T / (rm + hbar)
-            clb, slb = rot_series(clm, slm, 0.5 * (P0 + nP0) - latm)
-            rmb, rnb = radii_sc(slb)
+            # 1/(R_M + hbar) from 1/(R_M + hm): |hbar - hm| is of order a T^2 (v T on the first epoch),
+            # under 1 m for any projectile, so |d| < 2e-7 and the omitted d^3 is below rounding
+            d = (hbar - hm) * inv_rmh
+            nP0 = P0 + 0.5 * (VN + nVN) * T * (inv_rmh * (1.0 - d + d * d))
+            dlat = 0.5 * (P0 + nP0) - latm
+            clb, slb = rot_series(clm, slm, dlat)
+            # R_N at the interpolated mid-latitude, first order in dlat (|dlat| < 2e-6 rad: the
+            # omitted term, R_N e^2 dlat^2 / 2 < 1e-7 m, is below 2e-14 of R_N)
+            rnb = rn + drn_dlat * dlat
             nP1 = P1 + 0.5 * (VE + nVE) * T / ((rnb + hbar) * clb)
             ncl, nsl = rot_series(clm, slm, nP0 - latm)
 

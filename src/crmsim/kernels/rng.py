@@ -29,44 +29,12 @@ bits.  The variates are N(0, 1) to double precision; |z| <= sqrt(2 ln 2^53) =
 import math
 
 import numpy as np
-from llvmlite import ir
-from numba.core import types
-from numba.extending import intrinsic
 
 from .._jit import njit
+from .fp import bits_to_f64, f64_to_bits, fma
 
 STATE_WORDS = 4     # one xoshiro256** stream
 _INV_2_53 = 1.0 / 9007199254740992.0
-
-
-@intrinsic
-def f64_to_bits(typingctx, x):
-    """The IEEE-754 bits of a float64, as uint64 (a bit cast: vectorises, unlike a memory view)."""
-    sig = types.uint64(types.float64)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.IntType(64))
-    return sig, codegen
-
-
-@intrinsic
-def bits_to_f64(typingctx, x):
-    """The float64 with the given IEEE-754 bits (uint64)."""
-    sig = types.float64(types.uint64)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.DoubleType())
-    return sig, codegen
-
-
-@intrinsic
-def fma(typingctx, a, b, c):
-    """a * b + c rounded once (llvm.fma: a hardware FMA where there is one, else an exact library call)."""
-    sig = types.float64(types.float64, types.float64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        return builder.fma(args[0], args[1], args[2])
-    return sig, codegen
 
 
 @njit(inline="always")
