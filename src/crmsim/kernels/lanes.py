@@ -269,6 +269,23 @@ def _load_tile(lane_draw, Mg, bg, Ma, ba, ep, rng_states, W, U):
 
 
 @njit
+def evaluation_samples(n, err_every, ts_every):
+    """The last sample k of every evaluation epoch (statistics or time series due), in order (int64)."""
+    ks = np.empty(n // 2 + 2, dtype=np.int64)
+    m = 0
+    n_ep = 0
+    k = 0
+    while k < n:
+        k += 2 if k + 2 <= n else 1
+        n_ep += 1
+        err_due, ts_due = evaluation_due(n_ep, k, n, err_every, ts_every)
+        if err_due or ts_due:
+            ks[m] = k
+            m += 1
+    return ks[:m]
+
+
+@njit
 def error_epoch_truth(att, vel, pos, enc_nav, enc_model, n, err_every, ts_every):
     """ET[i]: what the i-th error evaluation (error or time-series epoch) needs of the truth (E_* layout).
 
@@ -276,26 +293,12 @@ def error_epoch_truth(att, vel, pos, enc_nav, enc_model, n, err_every, ts_every)
     tile.  The epoch schedule is the navigation's (two samples an epoch, a
     trailing single sample); rows follow it in order, one per evaluation epoch.
     """
-    n_rows = 0
-    n_ep = 0
-    k = 0
-    while k < n:
-        k += 2 if k + 2 <= n else 1
-        n_ep += 1
-        err_due, ts_due = evaluation_due(n_ep, k, n, err_every, ts_every)
-        n_rows += 1 if (err_due or ts_due) else 0
-    ET = np.zeros((max(n_rows, 1), NET))
+    ks = evaluation_samples(n, err_every, ts_every)
+    ET = np.zeros((max(ks.shape[0], 1), NET))
     Cb = np.empty((3, 3))
     Cs = np.empty((3, 3))
-    i_ev = 0
-    n_ep = 0
-    k = 0
-    while k < n:
-        k += 2 if k + 2 <= n else 1
-        n_ep += 1
-        err_due, ts_due = evaluation_due(n_ep, k, n, err_every, ts_every)
-        if not (err_due or ts_due):
-            continue
+    for i_ev in range(ks.shape[0]):
+        k = ks[i_ev]
         euler_to_dcm(att[k, 0], att[k, 1], att[k, 2], Cb)
         encoder_dcm(enc_nav[k, 0], enc_nav[k, 1], enc_model, Cs)
         for r in range(3):
@@ -311,7 +314,6 @@ def error_epoch_truth(att, vel, pos, enc_nav, enc_model, n, err_every, ts_every)
         ET[i_ev, E_RNH] = rn_t + pos[k, 2]
         ET[i_ev, E_COSLAT] = math.cos(pos[k, 0])
         ET[i_ev, E_RMH] = rm_t + pos[k, 2]
-        i_ev += 1
     return ET
 
 

@@ -78,8 +78,17 @@ _EXP_ONE = np.uint64(1023 << 52)       # exponent field of [1, 2)
 _EXP_HALF = np.uint64(1022 << 52)      # exponent field of [1/2, 1)
 # 2 atanh(s) = 2 s (1 + s^2/3 + s^4/5 + ...): with s^2 <= (3 - 2 sqrt 2)^2 = 0.0294 the first omitted
 # term, s^22/23, is below 3e-19 of the sum
-_A3, _A5, _A7, _A9, _A11, _A13, _A15, _A17, _A19, _A21 = (1.0 / 3, 1.0 / 5, 1.0 / 7, 1.0 / 9, 1.0 / 11, 1.0 / 13,
-                                                          1.0 / 15, 1.0 / 17, 1.0 / 19, 1.0 / 21)
+# (coefficients highest power first, for horner)
+_ATANH = (1.0 / 21, 1.0 / 19, 1.0 / 17, 1.0 / 15, 1.0 / 13, 1.0 / 11, 1.0 / 9, 1.0 / 7, 1.0 / 5, 1.0 / 3)
+
+
+@njit(inline="always")
+def horner(x, coeffs):
+    """sum coeffs[i] x^(n-1-i) by Horner's rule in fused multiply-adds (coeffs: a constant tuple)."""
+    p = coeffs[0]
+    for i in range(1, len(coeffs)):
+        p = fma(x, p, coeffs[i])
+    return p
 
 
 @njit(inline="always")
@@ -96,15 +105,7 @@ def neg_log_unit(w):
     f = m - 1.0                                            # exact (Sterbenz)
     s = f / (2.0 + f)
     z = s * s
-    p = fma(z, _A21, _A19)
-    p = fma(z, p, _A17)
-    p = fma(z, p, _A15)
-    p = fma(z, p, _A13)
-    p = fma(z, p, _A11)
-    p = fma(z, p, _A9)
-    p = fma(z, p, _A7)
-    p = fma(z, p, _A5)
-    p = fma(z, p, _A3)
+    p = horner(z, _ATANH)
     two_s = 2.0 * s
     ln_m = fma(two_s * z, p, two_s)
     ef = float(e)
@@ -114,12 +115,11 @@ def neg_log_unit(w):
 _PI4_2_50 = (math.pi / 4.0) * 2.0 ** -50
 _F50 = np.uint64((1 << 50) - 1)
 _TWO50 = np.uint64(1 << 50)
-# Taylor coefficients of sin t / t - 1 (in t^2) and cos t - 1 on [0, pi/4]: first omitted terms
-# t^17/17! and t^18/18! are below 7e-17 and 3e-18
-_S3, _S5, _S7, _S9, _S11, _S13, _S15 = (-1.0 / 6, 1.0 / 120, -1.0 / 5040, 1.0 / 362880, -1.0 / 39916800,
-                                        1.0 / 6227020800, -1.0 / 1307674368000)
-_C2, _C4, _C6, _C8, _C10, _C12, _C14, _C16 = (-0.5, 1.0 / 24, -1.0 / 720, 1.0 / 40320, -1.0 / 3628800,
-                                              1.0 / 479001600, -1.0 / 87178291200, 1.0 / 20922789888000)
+# Taylor coefficients (highest power first) of (sin t / t - 1) / t^2 and (cos t - 1) / t^2 in t^2 on
+# [0, pi/4]: the first omitted terms, t^17/17! and t^18/18!, are below 7e-17 and 3e-18
+_SIN = (-1.0 / 1307674368000, 1.0 / 6227020800, -1.0 / 39916800, 1.0 / 362880, -1.0 / 5040, 1.0 / 120, -1.0 / 6)
+_COS = (1.0 / 20922789888000, -1.0 / 87178291200, 1.0 / 479001600, -1.0 / 3628800, 1.0 / 40320, -1.0 / 720,
+        1.0 / 24, -0.5)
 
 
 @njit(inline="always")
@@ -136,21 +136,8 @@ def sincos_turn(w):
     frac = (_TWO50 - frac) if upper else frac
     t = float(frac) * _PI4_2_50                            # [0, pi/4]
     t2 = t * t
-    p = fma(t2, _S15, _S13)
-    p = fma(t2, p, _S11)
-    p = fma(t2, p, _S9)
-    p = fma(t2, p, _S7)
-    p = fma(t2, p, _S5)
-    p = fma(t2, p, _S3)
-    sin_t = fma(t * t2, p, t)
-    q = fma(t2, _C16, _C14)
-    q = fma(t2, q, _C12)
-    q = fma(t2, q, _C10)
-    q = fma(t2, q, _C8)
-    q = fma(t2, q, _C6)
-    q = fma(t2, q, _C4)
-    q = fma(t2, q, _C2)
-    cos_t = fma(t2, q, 1.0)
+    sin_t = fma(t * t2, horner(t2, _SIN), t)
+    cos_t = fma(t2, horner(t2, _COS), 1.0)
     s = cos_t if upper else sin_t                          # angle within the quadrant
     c = sin_t if upper else cos_t
     odd = quadrant & np.uint64(1)
