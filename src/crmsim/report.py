@@ -832,11 +832,20 @@ def claim_statements(verdicts: pd.DataFrame, measure: str = MAIN_MEASURE) -> lis
 
 def package_versions(names: Sequence[str] = ("crmsim", "numpy", "numba", "scipy", "pandas", "pyarrow",
                                              "matplotlib", "seaborn", "snakemake", "jinja2", "weasyprint")) -> dict:
-    """Installed versions of the packages behind the numbers (importlib.metadata; 'not installed' if absent)."""
+    """Installed versions of the packages behind the numbers (importlib.metadata; 'not installed' if absent).
+
+    crmsim's own is ``crmsim.__version__``: an editable install's metadata keeps the version it was
+    installed with.
+    """
     from importlib import metadata
+
+    from . import __version__
 
     out = {}
     for n in names:
+        if n == "crmsim":
+            out[n] = __version__
+            continue
         try:
             out[n] = metadata.version(n)
         except metadata.PackageNotFoundError:
