@@ -39,7 +39,7 @@ from .._jit import njit
 from .geo import nav_terms_few_divisions, radii
 from .ins import (EP_GM_A_SIG, EP_GM_G_SIG, EP_SIG_AW, EP_SIG_GW, NQ, Q_P3, S_FINAL, S_MAXABS, S_RMS,
                   STATUS_DIVERGED, encoder_dcm, evaluation_due, markov_step, noise_setup, run_errors, sensor_axis)
-from .rng import STATE_WORDS, normal_pair, normal_pair_from_words, xoshiro_step
+from .rng import STATE_WORDS, fill_normals, normal_pair, normal_pair_from_words, xoshiro_step
 from .rotation import euler_to_dcm, orthonormalize, platform_dcm
 
 LANES = 8              # draws per tile: AVX-512 holds 8 doubles (AVX2: two vectors of 4)
@@ -369,16 +369,20 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
         if lane_draw[j] >= 0 and ts_slot[lane_draw[j]] >= 0:
             tile_ts = True
     if has_gm:
-        # stationary start, drawn first from each stream (as ins.init_gauss_markov)
-        lane_normals6(W, U, R_Z)
+        # stationary start, drawn first from each stream (ins.init_gauss_markov, lane by lane: once per
+        # tile, and a fifth inlined copy of the vector generator would only lengthen the compile)
+        state = np.empty(STATE_WORDS, dtype=np.uint64)
+        z = np.empty(6)
         for j in range(L):
-            gsig = ep[lane_draw[j] if lane_draw[j] >= 0 else d0, EP_GM_G_SIG]
-            asig = ep[lane_draw[j] if lane_draw[j] >= 0 else d0, EP_GM_A_SIG]
+            d = lane_draw[j] if lane_draw[j] >= 0 else d0
+            for w in range(STATE_WORDS):
+                state[w] = U[(R_S + w) * L + j]
+            fill_normals(state, z, 6)
+            for w in range(STATE_WORDS):
+                U[(R_S + w) * L + j] = state[w]
             for i in range(3):
-                W[(X_GMG + i) * L + j] = gsig * W[(R_Z + i) * L + j]
-                W[(X_GMA + i) * L + j] = asig * W[(R_Z + 3 + i) * L + j]
-        for m in range(NZ * L):
-            W[R_Z * L + m] = 0.0
+                W[(X_GMG + i) * L + j] = ep[d, EP_GM_G_SIG] * z[i]
+                W[(X_GMA + i) * L + j] = ep[d, EP_GM_A_SIG] * z[3 + i]
 
     # initial state = truth, the same for every lane
     euler_to_dcm(att[0, 0], att[0, 1], att[0, 2], Cbn_true)
