@@ -36,10 +36,11 @@ import numpy as np
 from numba import prange
 
 from .._jit import njit
-from .geo import nav_terms_few_divisions, radii
+from .geo import nav_terms, radii, radii_sc
 from .ins import (EP_GM_A_SIG, EP_GM_G_SIG, EP_SIG_AW, EP_SIG_GW, NQ, Q_P3, S_FINAL, S_MAXABS, S_RMS,
-                  STATUS_DIVERGED, encoder_dcm, evaluation_due, markov_step, noise_setup, run_errors, sensor_axis)
-from .rng import STATE_WORDS, fill_normals, normal_pair, normal_pair_from_words, xoshiro_step
+                  STATUS_DIVERGED, encoder_dcm, evaluation_due, init_gauss_markov, markov_step, noise_setup,
+                  run_errors, sensor_axis)
+from .rng import STATE_WORDS, normal_pair, normal_pair_from_words, xoshiro_step
 from .rotation import euler_to_dcm, orthonormalize, platform_dcm
 
 LANES = 8              # draws per tile: AVX-512 holds 8 doubles (AVX2: two vectors of 4)
@@ -373,16 +374,18 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
         # tile, and a fifth inlined copy of the vector generator would only lengthen the compile)
         state = np.empty(STATE_WORDS, dtype=np.uint64)
         z = np.empty(6)
+        gm_g = np.empty(3)
+        gm_a = np.empty(3)
         for j in range(L):
             d = lane_draw[j] if lane_draw[j] >= 0 else d0
             for w in range(STATE_WORDS):
                 state[w] = U[(R_S + w) * L + j]
-            fill_normals(state, z, 6)
+            init_gauss_markov(state, z, ep[d, EP_GM_G_SIG], ep[d, EP_GM_A_SIG], gm_g, gm_a)
             for w in range(STATE_WORDS):
                 U[(R_S + w) * L + j] = state[w]
             for i in range(3):
-                W[(X_GMG + i) * L + j] = ep[d, EP_GM_G_SIG] * z[i]
-                W[(X_GMA + i) * L + j] = ep[d, EP_GM_A_SIG] * z[3 + i]
+                W[(X_GMG + i) * L + j] = gm_g[i]
+                W[(X_GMA + i) * L + j] = gm_a[i]
 
     # initial state = truth, the same for every lane
     euler_to_dcm(att[0, 0], att[0, 1], att[0, 2], Cbn_true)
@@ -524,8 +527,7 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
                 latm = P0
                 hm = P2
             clm, slm = rot_series(cl, sl, latm - P0)
-            rm, rn, g, ie1, ie2, en0, en1, en2, inv_rmh, drn_dlat = nav_terms_few_divisions(slm, clm, hm, vEm,
-                                                                                             vNm, model)
+            rm, rn, g, ie1, ie2, en0, en1, en2 = nav_terms(slm, clm, hm, vEm, vNm, model)
             zx = (0.0 + en0) * T
             zy = (ie1 + en1) * T
             zz = (ie2 + en2) * T
@@ -579,15 +581,9 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
             # --- position (trapezoidal, mid-point radii)
             nP2 = P2 + 0.5 * (VU + nVU) * T
             hbar = 0.5 * (P2 + nP2)
-            # 1/(R_M + hbar) from 1/(R_M + hm): |hbar - hm| is of order a T^2 (v T on the first epoch),
-            # under 1 m for any projectile, so |d| < 2e-7 and the omitted d^3 is below rounding
-            d = (hbar - hm) * inv_rmh
-            nP0 = P0 + 0.5 * (VN + nVN) * T * (inv_rmh * (1.0 - d + d * d))
-            dlat = 0.5 * (P0 + nP0) - latm
-            clb, slb = rot_series(clm, slm, dlat)
-            # R_N at the interpolated mid-latitude, first order in dlat (|dlat| < 2e-6 rad: the
-            # omitted term, R_N e^2 dlat^2 / 2 < 1e-7 m, is below 2e-14 of R_N)
-            rnb = rn + drn_dlat * dlat
+            nP0 = P0 + 0.5 * (VN + nVN) * T / (rm + hbar)
+            clb, slb = rot_series(clm, slm, 0.5 * (P0 + nP0) - latm)
+            rmb, rnb = radii_sc(slb)
             nP1 = P1 + 0.5 * (VE + nVE) * T / ((rnb + hbar) * clb)
             ncl, nsl = rot_series(clm, slm, nP0 - latm)
 
@@ -624,8 +620,8 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
         err_due, ts_due = evaluation_due(n_ep, k, n, err_every, ts_every)
         if not (err_due or ts_due):
             continue
-        i_ev += 1                    # ET's rows count every evaluation epoch, with or without this tile's
-        e = i_ev - 1
+        e = i_ev                     # ET's rows count every evaluation epoch, with or without this tile's
+        i_ev += 1
         ts_due = ts_due and tile_ts
         if not (err_due or ts_due):
             continue
