@@ -115,15 +115,20 @@ def main():
                            study_seed=1, duration=None if np.isnan(r.duration_s) else r.duration_s)
         ts.append((time.perf_counter() - a) / res.samples)
     print(f"single-run path (truth + navigation per run): {1e9 * statistics.median(ts):.1f} ns per sample")
-    # per-chunk process overhead: fresh interpreter, cached JIT, one tiny chunk, Parquet write
+    # per-chunk process overhead: a fresh interpreter doing what a workflow chunk job does
+    # (workflow/scripts/simulate.py: imports, freeze_heap, pipeline.run_chunk on one tiny chunk, which
+    # loads the cached kernels and writes both Parquet files), timed from start to exit
     with tempfile.TemporaryDirectory() as d:
         code = textwrap.dedent(f"""
-            from crmsim import batch, config, plan
+            from crmsim import batch, config, pipeline, plan, process
+            process.freeze_heap()
             cfg = config.validate_config({{"seed": 1, "imu_models": {{"t1": {{"spec": "paper_table1"}}}},
                 "studies": {{"o": {{"trajectories": ["stationary"], "duration_s": {{"stationary": 0.01}},
                 "imu_models": ["t1"], "draws": 1, "schemes": [{{"scheme": "crm", "omega_r1_dps": [60], "k": [2]}}]}}}}}})
             p = plan.assign_chunks(plan.expand_config(cfg), 1e9)
-            batch.run_chunk_to_files(p, p.chunk.iloc[0], batch.options_from_config(cfg, threads=1), {d!r})
+            pipeline.run_chunk(pipeline.chunk_rows(p, p.chunk.iloc[0]), cfg["imu_models"], batch.run_options(cfg),
+                               {d!r} + "/runs.parquet", {d!r} + "/ts.parquet", threads=1)
+            process.freeze_heap()
         """)
         subprocess.run([sys.executable, "-c", code], check=True)  # warm the cache
         over = []
@@ -131,7 +136,7 @@ def main():
             a = time.perf_counter()
             subprocess.run([sys.executable, "-c", code], check=True)
             over.append(time.perf_counter() - a)
-    print(f"per-chunk process overhead (imports, cached JIT load, one tiny chunk, Parquet write): "
+    print(f"per-chunk process overhead (imports, cached JIT load, one tiny chunk, Parquet write, exit): "
           f"{statistics.median(over):.2f} s median of 5")
 
 

@@ -101,18 +101,27 @@ def run(table: pd.DataFrame, options: BatchOptions, progress=None):
     specs = {m: _spec_for(options.imu_models, m) for m in table.imu_model.unique()}
     out_frames = []
     ts_frames = []
+    # a draw is the same in every setting (paired draws): realise it, and its result columns, once
+    drawn: dict = {}
+    imu_names: list = []
     for rows, truth in _settings_with_truth(table, numba.get_num_threads()):
         D = len(rows)
-        draws = [draw_imu(specs[m], int(s), int(d)) for m, s, d in zip(rows.imu_model, rows.seed, rows.draw)]
+        keys = list(zip(rows.imu_model, rows.seed.astype(int), rows.draw.astype(int)))
+        for key in keys:
+            if key not in drawn:
+                d = draw_imu(specs[key[0]], key[1], key[2])
+                cols = d.columns()
+                imu_names = imu_names or list(cols)
+                drawn[key] = (d, np.fromiter(cols.values(), dtype=np.float64, count=len(cols)))
+        draws = [drawn[key][0] for key in keys]
         ts_mask = rows.timeseries.to_numpy(bool)
         lr = navigate_draws(truth, draws, ts_mask=ts_mask,
                             timeseries_rate_hz=min(options.timeseries_rate_hz, truth.rate_hz / 2),
                             divergence_bound_m=float(options.divergence_bound_m), error_rate_hz=options.error_rate_hz)
         stats, status, t_stop, n_ts, ts_slot = lr.stats, lr.status, lr.t_stop, lr.n_ts, lr.ts_slot
-        res = rows.copy()
-        imu_cols = pd.DataFrame([d.columns() for d in draws], index=rows.index)
-        stat_cols = pd.DataFrame([metrics.stats_to_dict(s) for s in stats], index=rows.index)
-        res = pd.concat([res, imu_cols, stat_cols], axis=1)
+        imu_cols = pd.DataFrame(np.stack([drawn[key][1] for key in keys]), columns=imu_names, index=rows.index)
+        stat_cols = pd.DataFrame(metrics.stats_columns(stats), index=rows.index)
+        res = pd.concat([rows, imu_cols, stat_cols], axis=1)
         res["status"] = [STATUS_NAMES[int(s)] for s in status]
         res["t_stop_s"] = t_stop
         res["samples"] = truth.n

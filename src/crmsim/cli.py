@@ -194,6 +194,10 @@ def main(argv=None) -> int:
     except CrmsimError as exc:
         print(f"crmsim: error: {exc}", file=sys.stderr)
         return 1
+    finally:
+        if argv is None:                     # a command-line process, about to exit (crmsim.process)
+            from .process import freeze_heap
+            freeze_heap()
 
 
 if __name__ == "__main__":

@@ -28,13 +28,20 @@ def stat_columns() -> list[str]:
     return [f"{q}_{s}_{u}" for q, u, _ in QUANTITIES for s in STATS]
 
 
-def stats_to_dict(stats: np.ndarray) -> dict:
-    """(NQ, 3) SI statistics -> {name_stat_unit: value}."""
+def stats_columns(stats: np.ndarray) -> dict:
+    """(D, NQ, 3) SI statistics of D runs -> {name_stat_unit: float64[D] in output units}, in
+    ``stat_columns()`` order."""
+    stats = np.asarray(stats, dtype=np.float64)
     out = {}
     for i, (q, u, f) in enumerate(QUANTITIES):
         for j, s in enumerate(STATS):
-            out[f"{q}_{s}_{u}"] = float(stats[i, j] * f)
+            out[f"{q}_{s}_{u}"] = stats[:, i, j] * f
     return out
+
+
+def stats_to_dict(stats: np.ndarray) -> dict:
+    """(NQ, 3) SI statistics of one run -> {name_stat_unit: value}."""
+    return {k: float(v[0]) for k, v in stats_columns(np.asarray(stats)[None]).items()}
 
 
 def timeseries_scale() -> np.ndarray:

@@ -173,6 +173,8 @@ def sort_plan(plan: pd.DataFrame) -> pd.DataFrame:
     key = plan.assign(_dur=plan.duration_s.fillna(-1.0))
     order = key.sort_values(["study", "trajectory", "scheme", "omega_r1_dps", "omega_r2_dps", "earth", "rate_hz",
                              "_dur", "spin", "scheme_options", "imu_model", "draw", "run_id"], kind="mergesort").index
+    if order.equals(plan.index):
+        return plan.reset_index(drop=True)      # already in order (batch results are): skip the copy
     return plan.loc[order].reset_index(drop=True)
 
 

@@ -4,8 +4,9 @@ import time
 
 import numba
 
-from crmsim import pipeline
+from crmsim import pipeline, process
 
+process.freeze_heap()                       # the imports' objects: out of every later collection
 numba.set_num_threads(snakemake.threads)    # snakemake sets OMP/BLAS threads, not numba's
 with open(snakemake.log[0], "w") as log:
     t0 = time.perf_counter()
@@ -13,3 +14,4 @@ with open(snakemake.log[0], "w") as log:
                            json.loads(snakemake.params.options),
                            snakemake.output.runs, snakemake.output.timeseries, threads=snakemake.threads)
     print(f"{n} runs of {snakemake.wildcards.chunk} in {time.perf_counter() - t0:.2f} s", file=log)
+process.freeze_heap()                       # and the rest: the exit then skips the heap walk
