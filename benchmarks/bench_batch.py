@@ -59,17 +59,21 @@ def main():
     from crmsim import imu
     spec = batch._spec_for(cfg["imu_models"], "t1")
     draws = [imu.draw_imu(spec, 1, d) for d in range(args.draws)]
-    kernel = {}
+    # 1- and 2-thread repetitions interleaved, so that a drift of the shared machine's speed
+    # hits both alike and the speed-up ratio stays fair
+    ts = {1: [], 2: []}
     for threads in (1, 2):
         numba.set_num_threads(threads)
         run.navigate_draws(next(iter(truths.values())), draws[:2])      # warm-up (JIT load)
-        ts = []
-        for _ in range(args.reps):
+    for _ in range(args.reps):
+        for threads in (1, 2):
+            numba.set_num_threads(threads)
             a = time.perf_counter()
             for tr in truths.values():
                 run.navigate_draws(tr, draws)
-            ts.append(time.perf_counter() - a)
-        kernel[threads] = statistics.median(ts)
+            ts[threads].append(time.perf_counter() - a)
+    kernel = {t: statistics.median(v) for t, v in ts.items()}
+    for threads in (1, 2):
         print(f"navigation kernel, {threads} thread(s): {kernel[threads]:.2f} s median of {args.reps} -> "
               f"{1e9 * kernel[threads] * threads / run_samples:.1f} ns per run-sample per core")
     print(f"navigation kernel 2-thread speed-up: {kernel[1] / kernel[2]:.2f}x")
@@ -89,16 +93,18 @@ def main():
     bare = per_run_sample(quiet, error_rate_hz=1.0)
     print(f"breakdown (ballistic CRM 60/120, 1 thread, min of {args.reps}): {full:.1f} ns per run-sample = "
           f"navigation {bare:.1f} + white noise (6 normals) {no_err - bare:.1f} + errors at 100 Hz {full - no_err:.1f}")
-    timings = {}
+    bts = {1: [], 2: []}
     for threads in (1, 2):
         opts.threads = threads
         batch.run(table[table.draw < 2], opts)              # warm-up (JIT load)
-        ts = []
-        for _ in range(args.reps):
+    for _ in range(args.reps):
+        for threads in (1, 2):
+            opts.threads = threads
             a = time.perf_counter()
             batch.run(table, opts)
-            ts.append(time.perf_counter() - a)
-        timings[threads] = statistics.median(ts)
+            bts[threads].append(time.perf_counter() - a)
+    timings = {t: statistics.median(v) for t, v in bts.items()}
+    for threads in (1, 2):
         print(f"batch.run (truth + navigation + tables), {threads} thread(s): {timings[threads]:.2f} s median of "
               f"{args.reps} -> {1e9 * timings[threads] * threads / run_samples:.1f} ns per run-sample per core, "
               f"{run_samples / timings[threads] / 1e6:.1f} M run-samples/s")

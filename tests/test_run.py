@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from crmsim import imu, platform, run, trajectory, units
+from crmsim import earth, imu, platform, run, trajectory, units
 
 SCHEMES = [("sins", None, None), ("srm", 60, None), ("crm", 60, 2)]
 
@@ -183,3 +183,26 @@ def test_divergence_is_flagged(stationary):
     spec = imu.parse_imu_spec({"accel": {"bias_mg": [0, 0, 500]}})
     res = run.simulate(stationary, platform.make_scheme("sins"), imu=spec, duration=60.0, divergence_bound_m=50.0)
     assert res.status == "diverged" and 0 < res.t_stop < 60.0
+
+
+def test_ballistic_flight_is_shared_across_schemes_and_never_aliased():
+    """The flight is integrated once per trajectory (run._ballistic_flight); each truth gets its own copy."""
+    from crmsim.kernels import truth as ktruth
+
+    traj = trajectory.load_trajectory("ballistic")
+    run._ballistic_flight.cache_clear()
+    a = run.build_truth(traj, platform.make_scheme("srm", 60), duration=2.0)
+    a.vel[:] = np.nan                                      # a caller scribbling on its truth ...
+    b = run.build_truth(traj, platform.make_scheme("crm", 60, k=3), duration=2.0)
+    assert run._ballistic_flight.cache_info().hits == 1
+    assert np.all(np.isfinite(b.vel))                      # ... does not reach the next setting's
+    # the shared flight is the integrator's own, bit for bit (independent call, no cache)
+    st = traj.start
+    V0 = st.speed * np.array([-math.sin(st.yaw) * math.cos(st.pitch), math.cos(st.yaw) * math.cos(st.pitch),
+                              math.sin(st.pitch)])
+    n_max = 2000                                           # 2 s at 1 kHz
+    vel = np.zeros((n_max + 1, 3))
+    pos = np.zeros((n_max + 1, 3))
+    n, _ = ktruth.ballistic_integrate(V0, np.array([st.lat, st.lon, st.h]), 1e-3, n_max, earth.model_flag(b.earth),
+                                      run._ballistic_params(traj), vel, pos)
+    assert np.array_equal(b.vel, vel[: b.n + 1]) and np.array_equal(b.pos, pos[: b.n + 1])

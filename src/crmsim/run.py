@@ -6,6 +6,7 @@ navigates them; ``simulate`` does both for one run.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -83,6 +84,19 @@ def _ballistic_params(tr: Trajectory) -> np.ndarray:
     return bp
 
 
+@functools.lru_cache(maxsize=4)
+def _ballistic_flight(V0: tuple, pos0: tuple, h: float, n_max: int, model: int, bp: tuple):
+    """The RK4 flight (vel, pos: read-only float64[n_max + 1, 3], n, impact time) of a ballistic
+    trajectory.  It does not depend on the platform scheme, so the settings of a chunk (every K and
+    scheme of one trajectory) share one integration instead of repeating it (~20 ms each at 1 kHz)."""
+    vel = np.zeros((n_max + 1, 3))
+    pos = np.zeros((n_max + 1, 3))
+    n, t_imp = ktruth.ballistic_integrate(np.array(V0), np.array(pos0), h, n_max, model, np.array(bp), vel, pos)
+    vel.setflags(write=False)
+    pos.setflags(write=False)
+    return vel, pos, n, t_imp
+
+
 def check_rate(rate_hz) -> float:
     return check_range("rate", rate_hz, 0.0, 1e5, lo_open=True, unit="Hz")
 
@@ -117,9 +131,7 @@ def build_truth(trajectory: Trajectory, scheme: Scheme, rate_hz: float = DEFAULT
         cp, sp = math.cos(st.yaw), math.sin(st.yaw)
         ct, stt = math.cos(st.pitch), math.sin(st.pitch)
         V0 = st.speed * np.array([-sp * ct, cp * ct, stt])
-        vel = np.zeros((n_max + 1, 3))
-        pos = np.zeros((n_max + 1, 3))
-        n, t_imp = ktruth.ballistic_integrate(V0, pos0, h, n_max, model, bp, vel, pos)
+        vel, pos, n, t_imp = _ballistic_flight(tuple(V0), tuple(pos0), h, n_max, model, tuple(bp))
         flight_time = t_imp if t_imp > 0 else None
         if duration is not None and duration > n * h + h and flight_time is not None:
             raise ConfigError("duration", duration, f"<= the flight time {flight_time:.3f} s of trajectory {tr.name}")
