@@ -54,7 +54,7 @@ _GL_X = np.array([-math.sqrt(0.6), 0.0, math.sqrt(0.6)])
 _GL_W = np.array([5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0])
 
 
-@njit
+@njit(inline="always")
 def air_density(h, bp):
     """ISA troposphere referenced to (p_ref, T_ref) at h_ref (kg/m^3)."""
     T = bp[BP_T_REF] - _LAPSE * (h - bp[BP_H_REF])
@@ -64,7 +64,7 @@ def air_density(h, bp):
     return p / (_R_AIR * T)
 
 
-@njit
+@njit(inline="always")
 def ballistic_accel_xyz(vE, vN, vU, lat, h, model, bp):
     """dV^n/dt of the drag point mass: drag - (2 w_ie + w_en) x V + g^n (m/s^2, ENU)."""
     ie0, ie1, ie2, en0, en1, en2 = rates_tuple(lat, h, vE, vN, model)
@@ -81,7 +81,7 @@ def ballistic_accel_xyz(vE, vN, vU, lat, h, model, bp):
             -k * vU - (wx * vN - wy * vE) - g)
 
 
-@njit
+@njit(inline="always")
 def _ballistic_deriv(y, model, bp, dy):
     """y = (vE, vN, vU, lat, lon, h)."""
     ax, ay, az = ballistic_accel_xyz(y[0], y[1], y[2], y[3], y[5], model, bp)
@@ -139,7 +139,7 @@ def ballistic_integrate(V0, pos0, h, n_max, model, bp, vel, pos):
     return n_max, -1.0
 
 
-@njit
+@njit(inline="always")
 def _segment_index(seg_t0, t):
     n = seg_t0.shape[0] - 1
     i = np.searchsorted(seg_t0, t, side="right") - 1
@@ -150,7 +150,7 @@ def _segment_index(seg_t0, t):
     return i
 
 
-@njit
+@njit(inline="always")
 def segment_motion(t, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vdot):
     """Closed-form motion of a segment trajectory at time t.
 
@@ -177,7 +177,7 @@ def segment_motion(t, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V
     Vdot[2] = a * uz + v * (ct * dth)
 
 
-@njit
+@njit(inline="always")
 def _hermite(p0, p1, d0, d1, h, s):
     s2 = s * s
     s3 = s2 * s
@@ -256,7 +256,7 @@ def segment_positions(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, pos0, h, n
         pos[k + 1, :] = y
 
 
-@njit
+@njit(inline="always")
 def _ballistic_motion(t, k, s, h, vel, pos, acc, prate, model, bp, euler, erate, V, Vdot, lh):
     """Ballistic state at t = (k + s) h inside sample interval k.
 
@@ -274,7 +274,7 @@ def _ballistic_motion(t, k, s, h, vel, pos, acc, prate, model, bp, euler, erate,
     _velocity_attitude(t, V, Vdot, bp, euler, erate)
 
 
-@njit
+@njit(inline="always")
 def _velocity_attitude(t, V, Vdot, bp, euler, erate):
     """Attitude along the velocity (zero angle of attack) and its rates; roll from the spin law."""
     vh2 = V[0] * V[0] + V[1] * V[1]
