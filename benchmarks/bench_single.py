@@ -49,6 +49,7 @@ def run_times(reps: int):
         run.simulate(tr, sch, imu=spec, duration=dur)  # warm-up
         tt, tn, tot = [], [], []
         for r in range(reps):
+            run._ballistic_flight.cache_clear()      # a single run pays for its flight: no reuse across reps
             t0 = time.perf_counter()
             truth = run.build_truth(tr, sch, 1000.0, dur)
             t1 = time.perf_counter()

@@ -27,8 +27,8 @@ timeseries_rate_hz: 10
 # A run whose 3-D position error exceeds this (m), or goes non-finite, stops with status "diverged".
 divergence_bound_m: 1000000.0
 
-# Work per simulate job, in run-samples (runs x IMU samples). At ~35 ns per run-sample (one thread,
-# benchmarks/bench_batch.py) this is ~35 s of compute per job locally; raise it for a cluster
+# Work per simulate job, in run-samples (runs x IMU samples). At ~25 ns per run-sample (one thread,
+# benchmarks/bench_batch.py, truth included) this is ~25 s of compute per job locally; raise it for a cluster
 # (minutes per job).
 chunk:
   run_samples: 1000000000

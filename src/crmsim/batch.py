@@ -150,7 +150,7 @@ def run(table: pd.DataFrame, options: BatchOptions, progress=None):
 
 
 def default_run_samples_per_chunk(cfg: dict) -> float:
-    """Run-sample budget per chunk from the config (``chunk.run_samples``; default 1e9 ~ 35 s at 35 ns)."""
+    """Run-sample budget per chunk from the config (``chunk.run_samples``; default 1e9 ~ 25 s at 25 ns)."""
     return float((cfg.get("chunk") or {}).get("run_samples", 1.0e9))
 
 

@@ -84,7 +84,7 @@ def chunk_runtime_min(wildcards):
     n = float(
         _pipeline.plan.estimated_samples(rows[rows.chunk == wildcards.chunk]).sum()
     )
-    # a conservative 160 ns per run-sample (bench_batch.py measures ~35 ns locally); 3x margin, at least 5 min
+    # a conservative 160 ns per run-sample (bench_batch.py measures ~25 ns locally, truth included); 3x margin, at least 5 min
     return max(5, int(3 * n * 160e-9 / 60) + 1)
 
 
