@@ -1,2 +1,2 @@
 """crmsim: compound rotation modulation simulator for rotary semi-strapdown INS."""
-__version__ = "0.3.0"
+__version__ = "0.3.1"

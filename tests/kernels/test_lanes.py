@@ -15,7 +15,7 @@ import pytest
 from crmsim import earth, imu, platform, run, trajectory
 from crmsim.errors import ConfigError
 from crmsim.kernels import ins as kins
-from crmsim.kernels import lanes
+from crmsim.kernels import lanes, rotation
 from crmsim.kernels.rng import STATE_WORDS, fill_normals
 
 mpmath.mp.dps = 40
@@ -29,7 +29,7 @@ def _series(t2s, r2s, xs):
         out[i, 0] = a
         out[i, 1] = b
         out[i, 2] = lanes.atan_over_x(r2s[i])
-        c, s = lanes.rot_series(np.cos(0.7), np.sin(0.7), xs[i])
+        c, s = rotation.rot_series(np.cos(0.7), np.sin(0.7), xs[i])
         out[i, 3] = c
         out[i, 4] = s
     return out

@@ -57,3 +57,28 @@ def test_orthonormalize_restores_orthogonality(rng):
     C = Rotation.random(random_state=1).as_matrix() + 1e-6 * rng.normal(size=(3, 3))
     rot.orthonormalize(C, np.empty((3, 3)), np.empty((3, 3)))
     np.testing.assert_allclose(C @ C.T, np.eye(3), atol=1e-11)
+
+
+def test_rot_small_both_branches_against_mpmath():
+    """rot_small: the series below ROT_SERIES_MAX and libm above it, each exact to a few ulp."""
+    import mpmath
+    from numba import njit
+
+    @njit
+    def _rot(c, s, xs):
+        out = np.empty((xs.shape[0], 2))
+        for i in range(xs.shape[0]):
+            out[i, 0], out[i, 1] = rot.rot_small(c, s, xs[i])
+        return out
+
+    mpmath.mp.dps = 40
+    a = 2.3
+    lim = rot.ROT_SERIES_MAX
+    xs = np.concatenate([np.linspace(-lim, lim, 201)[1:-1], [-0.5, -lim * 1.01, lim * 1.01, 0.3, 1.7]])
+    got = _rot(np.cos(a), np.sin(a), xs)
+    for i, x in enumerate(xs):
+        ref_c = mpmath.cos(mpmath.mpf(a) + mpmath.mpf(x))
+        ref_s = mpmath.sin(mpmath.mpf(a) + mpmath.mpf(x))
+        # from the double cos/sin(a) (half an ulp each): a few ulp of the unit circle
+        assert abs(float(mpmath.mpf(got[i, 0]) - ref_c)) < 1e-15
+        assert abs(float(mpmath.mpf(got[i, 1]) - ref_s)) < 1e-15

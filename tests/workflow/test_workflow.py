@@ -85,7 +85,13 @@ def test_interrupted_run_resumes_to_identical_results(reference, tmp_path):
         time.sleep(0.2)
     assert proc.poll() is None, "workflow finished before it could be interrupted"
     os.killpg(proc.pid, signal.SIGINT)
-    proc.wait(timeout=120)
+    try:
+        proc.wait(timeout=10)               # it stops in ~2 s when the interrupt lands
+    except subprocess.TimeoutExpired:
+        # in one CI run the workflow went on to the end after the interrupt (not reproduced here in
+        # four tries; when it lands, snakemake stops in ~2 s): a user presses Ctrl-C again, so does this test
+        os.killpg(proc.pid, signal.SIGINT)
+        proc.wait(timeout=120)
     n_done = len(list((tmp_path / "results").rglob("runs/**/*.parquet")))
     total = sum(len(p.chunk.unique()) for p in _plans().values())
     assert 2 <= n_done < total

@@ -41,7 +41,7 @@ from .ins import (EP_GM_A_SIG, EP_GM_G_SIG, EP_SIG_AW, EP_SIG_GW, NQ, Q_P3, S_FI
                   STATUS_DIVERGED, encoder_dcm, evaluation_due, init_gauss_markov, markov_step, noise_setup,
                   run_errors, sensor_axis)
 from .rng import STATE_WORDS, normal_pair, normal_pair_from_words, xoshiro_step
-from .rotation import euler_to_dcm, orthonormalize, platform_dcm
+from .rotation import euler_to_dcm, orthonormalize, platform_dcm, rot_series
 
 LANES = 8              # draws per tile: AVX-512 holds 8 doubles (AVX2: two vectors of 4)
 
@@ -110,7 +110,6 @@ _R6, _R20, _R42, _R72, _R110, _R156, _R210, _R272 = (1.0 / 6.0, 1.0 / 20.0, 1.0 
                                                     1.0 / 156.0, 1.0 / 210.0, 1.0 / 272.0)
 _R24, _R30, _R56, _R90, _R132, _R182, _R240, _R306 = (1.0 / 24.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0, 1.0 / 132.0,
                                                      1.0 / 182.0, 1.0 / 240.0, 1.0 / 306.0)
-_R12 = 1.0 / 12.0
 
 
 @njit(inline="always")
@@ -190,15 +189,6 @@ def load9(W, row, j):
     return (W[row * L + j], W[(row + 1) * L + j], W[(row + 2) * L + j], W[(row + 3) * L + j],
             W[(row + 4) * L + j], W[(row + 5) * L + j], W[(row + 6) * L + j], W[(row + 7) * L + j],
             W[(row + 8) * L + j])
-
-
-@njit(inline="always")
-def rot_series(c, s, x):
-    """(cos(a + x), sin(a + x)) from (cos a, sin a) for |x| < 0.05 (truncation < 3e-20); no branch."""
-    x2 = x * x
-    cx = 1.0 - 0.5 * x2 * (1.0 - x2 * _R12 * (1.0 - x2 * _R30 * (1.0 - x2 * _R56)))
-    sx = x * (1.0 - x2 * _R6 * (1.0 - x2 * _R20 * (1.0 - x2 * _R42 * (1.0 - x2 * _R72))))
-    return c * cx - s * sx, s * cx + c * sx
 
 
 @njit(inline="always")

@@ -177,15 +177,32 @@ def wrap_pi(x):
     return y
 
 
+# Reciprocals of the series denominators.  x / 12.0 is a true division (1/12 is not a power of two, so
+# the compiler may not turn it into a multiply); at ~4 cycles each, the seven divisions of a series call
+# were a fifth of a truth build (15 calls per sample).  The products differ from the quotients by at most
+# an ulp of the term they scale, far below the series' own truncation weight.
+_R6, _R12, _R20, _R30, _R42, _R56, _R72 = (1.0 / 6.0, 1.0 / 12.0, 1.0 / 20.0, 1.0 / 30.0, 1.0 / 42.0,
+                                           1.0 / 56.0, 1.0 / 72.0)
+ROT_SERIES_MAX = 0.05       # |x| (rad) up to which rot_series is exact to rounding
+
+
+@njit(inline="always")
+def rot_series(c, s, x):
+    """(cos(a + x), sin(a + x)) from (cos a, sin a) for |x| < ROT_SERIES_MAX; no branch, no trig.
+
+    Truncation after x^8 / x^9: the first omitted terms are below x^10/10! < 3e-20.
+    """
+    x2 = x * x
+    cx = 1.0 - 0.5 * x2 * (1.0 - x2 * _R12 * (1.0 - x2 * _R30 * (1.0 - x2 * _R56)))
+    sx = x * (1.0 - x2 * _R6 * (1.0 - x2 * _R20 * (1.0 - x2 * _R42 * (1.0 - x2 * _R72))))
+    return c * cx - s * sx, s * cx + c * sx
+
+
 @njit(inline="always")
 def rot_small(c, s, x):
-    """(cos(a + x), sin(a + x)) from (cos a, sin a): series for small x, exact trig otherwise."""
-    if abs(x) < 0.05:
-        # truncation < x^10/10! < 3e-20: exact to rounding, no trig call
-        x2 = x * x
-        cx = 1.0 - 0.5 * x2 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)))
-        sx = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0))))
-    else:
-        cx = math.cos(x)
-        sx = math.sin(x)
+    """(cos(a + x), sin(a + x)) from (cos a, sin a): rot_series for small x, exact trig otherwise."""
+    if abs(x) < ROT_SERIES_MAX:
+        return rot_series(c, s, x)
+    cx = math.cos(x)
+    sx = math.sin(x)
     return c * cx - s * sx, s * cx + c * sx

@@ -435,6 +435,7 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
     kdrag = 0.5 * bp[BP_CDS] / bp[BP_MASS]
     spin_decay = bp[BP_SPIN_DECAY]
     gl_d = math.sqrt(0.6)
+    inv_h = 1.0 / h
     ib = 0
     nb = bnd.shape[0]
     for k in range(n):
@@ -487,7 +488,7 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
                     x = _GL_X[q] / gl_d          # -1, 0, +1
                     delta = x * d                # node offset from mid (s)
                     t = mid + delta
-                    s = (t - ta) / h
+                    s = (t - ta) * inv_h
                     # roll angle change over delta (quadratic for the decaying spin)
                     if kind == KIND_SEGMENTS:
                         dgam = dga_r * delta
@@ -539,14 +540,16 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
                         aE = -kk * vE - (wy * vU - wz * vN)
                         aN = -kk * vN - (wz * vE - wx * vU)
                         aU = -kk * vU - (wx * vN - wy * vE) - gq
-                        # attitude along the velocity, without trig
+                        # attitude along the velocity, without trig (two divisions, not seven)
                         vh2 = vE * vE + vN * vN
                         vh = math.sqrt(vh2)
-                        ct, st = vh / speed, vU / speed
-                        cp, sp = vN / vh, -vE / vh
-                        vhdot = (vE * aE + vN * aN) / vh
-                        dth_n = (vh * aU - vU * vhdot) / (speed * speed)
-                        dps_n = (vE * aN - vN * aE) / vh2
+                        inv_speed = 1.0 / speed
+                        inv_vh = 1.0 / vh
+                        ct, st = vh * inv_speed, vU * inv_speed
+                        cp, sp = vN * inv_vh, -vE * inv_vh
+                        vhdot = (vE * aE + vN * aN) * inv_vh
+                        dth_n = (vh * aU - vU * vhdot) * (inv_speed * inv_speed)
+                        dps_n = (vE * aN - vN * aE) * (inv_vh * inv_vh)
                     wsx, wsy, wsz, fsx, fsy, fsz = _sensor_trig(
                         ct, st, cg, sg, cp, sp, dth_n, dga_node, dps_n, vE, vN, vU, aE, aN, aU,
                         gq, ie0, ie1, ie2, en0, en1, en2, ca, sa, cb, sb, dalpha, dbeta)
