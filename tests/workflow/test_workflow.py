@@ -75,8 +75,11 @@ def test_rerun_is_byte_identical_and_nothing_to_do(reference, tmp_path):
 def test_interrupted_run_resumes_to_identical_results(reference, tmp_path):
     cmd = [SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--directory", str(tmp_path), "--configfile",
            str(TEST_CONFIG), "--cores", "1"]
+    # SIGINT back to its default in the child: a test run started in the background by a non-interactive
+    # shell inherits SIGINT ignored, Python then installs no KeyboardInterrupt handler, and the interrupt
+    # would be lost (the workflow ran to the end in two background CI runs)
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 240
     while time.time() < deadline:
         done = list((tmp_path / "results").rglob("runs/**/*.parquet")) if (tmp_path / "results").exists() else []
@@ -85,13 +88,7 @@ def test_interrupted_run_resumes_to_identical_results(reference, tmp_path):
         time.sleep(0.2)
     assert proc.poll() is None, "workflow finished before it could be interrupted"
     os.killpg(proc.pid, signal.SIGINT)
-    try:
-        proc.wait(timeout=10)               # it stops in ~2 s when the interrupt lands
-    except subprocess.TimeoutExpired:
-        # in one CI run the workflow went on to the end after the interrupt (not reproduced here in
-        # four tries; when it lands, snakemake stops in ~2 s): a user presses Ctrl-C again, so does this test
-        os.killpg(proc.pid, signal.SIGINT)
-        proc.wait(timeout=120)
+    proc.wait(timeout=120)
     n_done = len(list((tmp_path / "results").rglob("runs/**/*.parquet")))
     total = sum(len(p.chunk.unique()) for p in _plans().values())
     assert 2 <= n_done < total
