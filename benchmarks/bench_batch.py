@@ -27,6 +27,20 @@ def _timed(f) -> float:
     return time.perf_counter() - a
 
 
+def _interleaved_medians(work, set_threads, reps) -> dict:
+    """Median seconds of work() at 1 and 2 threads, the repetitions interleaved so that a drift of the
+    shared machine's speed hits both alike and the speed-up ratio stays fair (a warm-up at each first)."""
+    ts = {1: [], 2: []}
+    for threads in ts:
+        set_threads(threads)
+        work(warm_up=True)
+    for _ in range(reps):
+        for threads in ts:
+            set_threads(threads)
+            ts[threads].append(_timed(work))
+    return {t: statistics.median(v) for t, v in ts.items()}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--draws", type=int, default=256)
@@ -59,20 +73,14 @@ def main():
     from crmsim import imu
     spec = batch._spec_for(cfg["imu_models"], "t1")
     draws = [imu.draw_imu(spec, 1, d) for d in range(args.draws)]
-    # 1- and 2-thread repetitions interleaved, so that a drift of the shared machine's speed
-    # hits both alike and the speed-up ratio stays fair
-    ts = {1: [], 2: []}
-    for threads in (1, 2):
-        numba.set_num_threads(threads)
-        run.navigate_draws(next(iter(truths.values())), draws[:2])      # warm-up (JIT load)
-    for _ in range(args.reps):
-        for threads in (1, 2):
-            numba.set_num_threads(threads)
-            a = time.perf_counter()
-            for tr in truths.values():
-                run.navigate_draws(tr, draws)
-            ts[threads].append(time.perf_counter() - a)
-    kernel = {t: statistics.median(v) for t, v in ts.items()}
+    def navigate_all(warm_up=False):
+        if warm_up:
+            run.navigate_draws(next(iter(truths.values())), draws[:2])      # JIT load
+            return
+        for tr in truths.values():
+            run.navigate_draws(tr, draws)
+
+    kernel = _interleaved_medians(navigate_all, numba.set_num_threads, args.reps)
     for threads in (1, 2):
         print(f"navigation kernel, {threads} thread(s): {kernel[threads]:.2f} s median of {args.reps} -> "
               f"{1e9 * kernel[threads] * threads / run_samples:.1f} ns per run-sample per core")
@@ -93,17 +101,13 @@ def main():
     bare = per_run_sample(quiet, error_rate_hz=1.0)
     print(f"breakdown (ballistic CRM 60/120, 1 thread, min of {args.reps}): {full:.1f} ns per run-sample = "
           f"navigation {bare:.1f} + white noise (6 normals) {no_err - bare:.1f} + errors at 100 Hz {full - no_err:.1f}")
-    bts = {1: [], 2: []}
-    for threads in (1, 2):
+    def run_table(warm_up=False):
+        batch.run(table[table.draw < 2] if warm_up else table, opts)
+
+    def set_batch_threads(threads):
         opts.threads = threads
-        batch.run(table[table.draw < 2], opts)              # warm-up (JIT load)
-    for _ in range(args.reps):
-        for threads in (1, 2):
-            opts.threads = threads
-            a = time.perf_counter()
-            batch.run(table, opts)
-            bts[threads].append(time.perf_counter() - a)
-    timings = {t: statistics.median(v) for t, v in bts.items()}
+
+    timings = _interleaved_medians(run_table, set_batch_threads, args.reps)
     for threads in (1, 2):
         print(f"batch.run (truth + navigation + tables), {threads} thread(s): {timings[threads]:.2f} s median of "
               f"{args.reps} -> {1e9 * timings[threads] * threads / run_samples:.1f} ns per run-sample per core, "

@@ -102,24 +102,22 @@ def run(table: pd.DataFrame, options: BatchOptions, progress=None):
     out_frames = []
     ts_frames = []
     # a draw is the same in every setting (paired draws): realise it, and its result columns, once
-    drawn: dict = {}
-    imu_names: list = []
+    drawn: dict = {}                      # (imu_model, seed, draw) -> (ImuDraw, its columns())
     for rows, truth in _settings_with_truth(table, numba.get_num_threads()):
         D = len(rows)
         keys = list(zip(rows.imu_model, rows.seed.astype(int), rows.draw.astype(int)))
         for key in keys:
             if key not in drawn:
                 d = draw_imu(specs[key[0]], key[1], key[2])
-                cols = d.columns()
-                imu_names = imu_names or list(cols)
-                drawn[key] = (d, np.fromiter(cols.values(), dtype=np.float64, count=len(cols)))
+                drawn[key] = (d, d.columns())
         draws = [drawn[key][0] for key in keys]
         ts_mask = rows.timeseries.to_numpy(bool)
         lr = navigate_draws(truth, draws, ts_mask=ts_mask,
                             timeseries_rate_hz=min(options.timeseries_rate_hz, truth.rate_hz / 2),
                             divergence_bound_m=float(options.divergence_bound_m), error_rate_hz=options.error_rate_hz)
         stats, status, t_stop, n_ts, ts_slot = lr.stats, lr.status, lr.t_stop, lr.n_ts, lr.ts_slot
-        imu_cols = pd.DataFrame(np.stack([drawn[key][1] for key in keys]), columns=imu_names, index=rows.index)
+        imu_cols = pd.DataFrame([list(drawn[key][1].values()) for key in keys], columns=list(drawn[keys[0]][1]),
+                                index=rows.index)
         stat_cols = pd.DataFrame(metrics.stats_columns(stats), index=rows.index)
         res = pd.concat([rows, imu_cols, stat_cols], axis=1)
         res["status"] = [STATUS_NAMES[int(s)] for s in status]

@@ -41,7 +41,7 @@ from .ins import (EP_GM_A_SIG, EP_GM_G_SIG, EP_SIG_AW, EP_SIG_GW, NQ, Q_P3, S_FI
                   STATUS_DIVERGED, encoder_dcm, evaluation_due, init_gauss_markov, markov_step, noise_setup,
                   run_errors, sensor_axis)
 from .rng import STATE_WORDS, normal_pair, normal_pair_from_words, xoshiro_step
-from .rotation import euler_to_dcm, orthonormalize, platform_dcm, rot_series
+from .rotation import _R6, _R20, _R30, _R42, _R56, _R72, euler_to_dcm, orthonormalize, platform_dcm, rot_series
 
 LANES = 8              # draws per tile: AVX-512 holds 8 doubles (AVX2: two vectors of 4)
 
@@ -106,10 +106,10 @@ RESYNC_EVERY = 1000         # epochs between re-orthonormalisation and exact sin
 
 
 # reciprocals of the series denominators: a multiply is several times cheaper than a vector divide
-_R6, _R20, _R42, _R72, _R110, _R156, _R210, _R272 = (1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0, 1.0 / 110.0,
-                                                    1.0 / 156.0, 1.0 / 210.0, 1.0 / 272.0)
-_R24, _R30, _R56, _R90, _R132, _R182, _R240, _R306 = (1.0 / 24.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0, 1.0 / 132.0,
-                                                     1.0 / 182.0, 1.0 / 240.0, 1.0 / 306.0)
+# (rotation holds those of rot_series; these are the Rodrigues series' higher terms)
+_R110, _R156, _R210, _R272 = 1.0 / 110.0, 1.0 / 156.0, 1.0 / 210.0, 1.0 / 272.0
+_R24, _R90, _R132, _R182, _R240, _R306 = (1.0 / 24.0, 1.0 / 90.0, 1.0 / 132.0, 1.0 / 182.0, 1.0 / 240.0,
+                                          1.0 / 306.0)
 
 
 @njit(inline="always")
