@@ -167,10 +167,10 @@ def test_each_question_uses_its_study(tables, studies):
     # the planted optimum is found, K = 2 / 3 are significantly worse: the answer is "no"
     main = ks[(ks.measure == "horizontal_position_final") & (ks.claim == "k2_or_k3_best")]
     assert (main.best_K == 4.0).all() and (main.verdict == "no").all()
+    # K in [-1, 1] planted far worse (log medians 2.2-3.0 against 0.0): screened out at the one look -> yes
     inner = ks[(ks.measure == "horizontal_position_final") & (ks.claim == "k_in_pm1_worse")]
-    assert (inner[inner.trajectory == "ballistic"].verdict == "yes").all()
-    open_ = inner[inner.trajectory == "stationary"]
-    assert (open_.verdict == "undecided").all() and (open_.draws_needed.astype(float) > 40).all()
+    assert len(inner) == 4 and (inner.verdict == "yes").all() and inner.draws_needed.isna().all()
+    assert inner.selected_set.str.contains("0.5").sum() == 0
     # paper pairs: K over the printed rate pairs, SRM 60 (Table 7 only) and SINS excluded
     pw = tables["pairwise"]
     pp = pw[pw.study == "paper_schemes"]

@@ -348,6 +348,102 @@ def test_verdict_relative_margin_and_details():
     assert set(d) >= {"procedure", "delta", "alpha", "draws_used", "selected_set", "statement"}
 
 
+# ------------------------------------------------------------------ sequential screening
+LOOKS = sel.Looks(max_draws=60, block=10)          # six looks: 10, 20, ..., 60 draws
+
+
+def test_looks_schedule():
+    assert LOOKS.planned == 6 and LOOKS.points(35) == (10, 20, 30) and not LOOKS.final(50) and LOOKS.final(60)
+    odd = sel.Looks(max_draws=45, block=20)
+    assert odd.planned == 3 and odd.points(45) == (20, 40, 45)
+    assert sel.Looks().planned == 1 and sel.Looks().points(17) == (17,) and sel.Looks(max_draws=12).points(17) == (12,)
+    with pytest.raises(ConfigError, match="max_draws"):
+        sel.Looks(block=10)
+    with pytest.raises(ConfigError, match="block"):
+        sel.Looks(max_draws=10, block=1)
+
+
+@pytest.mark.parametrize("rho", [0.0, 0.9])
+def test_screen_keeps_the_best_over_all_looks_least_favourable(rho):
+    """All five means equal: each alternative is a best one and may be screened out at any of
+    the six looks with total frequency <= alpha (Bonferroni over looks and comparisons)."""
+    rng = np.random.default_rng(61 + int(10 * rho))
+    Y = correlated_draws(rng, [5.0] * 5, SIGMA, rho, N_REPS, 60)
+    b = sel.screen_batch(Y, [True, False, False, False, False], 1e-9, ALPHA, LOOKS)
+    lost = int((b.eliminated_at[:, 0] > 0).sum())
+    print(f"\nscreen LFC rho={rho}: P(alternative 0 screened out) {lost / N_REPS:.4f} "
+          f"(99.9% lower bound {lower_bound(lost, N_REPS):.4f}); statuses "
+          f"{np.bincount(b.status, minlength=5)}")
+    assert lower_bound(lost, N_REPS) <= ALPHA
+    # teeth: one look's error rate spent at every look (no Bonferroni over looks) loses the best too often
+    broken = sel.screen_batch(Y, [True, False, False, False, False], 1e-9, ALPHA * LOOKS.planned, LOOKS)
+    lost2 = int((broken.eliminated_at[:, 0] > 0).sum())
+    print(f"broken screen (alpha per look): P(screened out) {lost2 / N_REPS:.4f}")
+    assert lower_bound(lost2, N_REPS) > ALPHA
+
+
+def test_screen_claims_equivalence_at_the_margin_rarely():
+    """Two alternatives exactly delta apart, each side of the claim: 'equivalent' is false and
+    must be said with frequency <= alpha over the looks; two equal ones are said equivalent."""
+    rng = np.random.default_rng(62)
+    R = 3000
+    base = rng.normal(20.0, 3.0, (R, 60))
+    at_margin = np.stack([base, base + rng.normal(DELTA, 0.8, (R, 60))], axis=2)
+    b = sel.screen_batch(at_margin, [True, False], DELTA, ALPHA, LOOKS)
+    said = int((b.status == sel.SCREEN_STATUS.index("equivalent")).sum())
+    print(f"\nscreen at the margin: P(equivalent) {said / R:.4f} (99.9% lower bound {lower_bound(said, R):.4f})")
+    assert lower_bound(said, R) <= ALPHA
+    equal = np.stack([base, base + rng.normal(0.0, 0.8, (R, 60))], axis=2)
+    e = sel.screen_batch(equal, [True, False], DELTA, ALPHA, LOOKS)
+    share = (e.status == sel.SCREEN_STATUS.index("equivalent")).mean()
+    print(f"screen at 0: P(equivalent) {share:.4f}")
+    assert share >= 0.9
+
+
+def test_screen_decides_early_whatever_the_margin():
+    """An alternative far worse than the rest goes at the first look however small delta is
+    (no indifference zone), and a clear best gives 'yes' or 'no' at once."""
+    rng = np.random.default_rng(63)
+    Y = correlated_draws(rng, [10.0, 10.3, 40.0, 25.0], [1.0, 1.0, 20.0, 10.0], 0.3, 500, 60)
+    b = sel.screen_batch(Y, [True, True, False, False], 1e-6, ALPHA, LOOKS)
+    assert (b.status == sel.SCREEN_STATUS.index("yes")).mean() >= 0.95
+    assert np.median(b.n_draws) == 10
+    no = sel.screen_batch(Y, [False, False, True, True], 1e-6, ALPHA, LOOKS)
+    assert (no.status == sel.SCREEN_STATUS.index("no")).mean() >= 0.95
+    # KN with the same tiny margin cannot stop this early: its continuation region scales as 1/delta
+    assert sel.kn_step(Y[0], 1e-6, ALPHA, 10).n_draws == 60
+
+
+def test_screen_tost_matches_statsmodels():
+    """The vectorised TOST p-values of the screening equal statsmodels' ttost_paired."""
+    from statsmodels.stats.weightstats import ttost_paired
+    rng = np.random.default_rng(64)
+    for n in (5, 17, 60):
+        x = rng.normal(3.0, 1.0, n)
+        z = x + rng.normal(0.2, 0.5, n)
+        d = z - x
+        p = sel._tost_p_batch(np.array(d.mean()), np.array(d.std(ddof=1) / math.sqrt(n)), np.array(0.4), n - 1)
+        assert float(p) == pytest.approx(ttost_paired(z, x, -0.4, 0.4)[0], rel=1e-10)
+
+
+def test_screen_verdict_replays_looks_and_states_them():
+    rng = np.random.default_rng(65)
+    y = _tie_data(rng, 60, offset=0.25)               # K = 2 and 4 0.25 apart, delta 0.5: neither screened out
+    v, d = sel.verdict(y, [2, 3], 0.5, labels=LABELS, procedure="screen", looks=LOOKS)
+    assert v in ("equivalent", "undecided") and set(d["selected_set"]) == {2, 4}
+    assert "6 looks, α/6 each" in d["statement"] and d["draws_used"] <= 60
+    # the answer after a look is the answer of the draws up to it: extra rows beyond the budget change nothing
+    more = np.vstack([y, _tie_data(rng, 40, offset=0.25)])
+    assert sel.verdict(more, [2, 3], 0.5, labels=LABELS, procedure="screen", looks=LOOKS) == (v, d)
+    # before the budget is reached an open answer is 'undecided' with 'more draws are due'
+    v2, d2 = sel.verdict(y[:30], [2, 3], 0.5, labels=LABELS, procedure="screen", looks=LOOKS)
+    if d2["draws_used"] == 30 and v2 == "undecided":
+        assert "more draws are due" in d2["statement"]
+    with pytest.raises(ConfigError, match="y"):
+        sel.verdict(np.where(np.arange(60)[:, None] == 3, np.nan, y), [2, 3], 0.5, labels=LABELS,
+                    procedure="screen", looks=LOOKS)
+
+
 # -------------------------------------------------------------------------- validation
 def test_validation_errors():
     y = np.random.default_rng(0).normal(size=(30, 3))

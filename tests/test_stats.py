@@ -259,7 +259,7 @@ def test_verdict_best_k2_is_yes_and_inner_all_worse_is_yes():
     row = _verdict(df, "k2_or_k3_best")
     assert row["best_K"] == 2.0 and row["selected_set"] == "{2}"
     assert row["verdict"] == "yes" and row["reason"].startswith("With probability ≥ 95 %, the best K is in")
-    assert row["procedure"].startswith("KN") and row["alpha"] == 0.05
+    assert row["procedure"].startswith("sequential screening") and row["alpha"] == 0.05
     assert row["delta"] == pytest.approx(0.05 * row["best_mean"], rel=0.2)     # 5 % of the best level
     inner = _verdict(df, "k_in_pm1_worse")
     assert inner["verdict"] == "yes"
@@ -275,8 +275,8 @@ def test_verdict_no_equivalent_undecided_and_na():
     assert row["verdict"] == "equivalent" and "within" in row["reason"]
     # the best K is in [-1, 1] by far more than the margin -> no
     assert _verdict(_tight({0.5: 0.0, 1.0: -0.3, 3.0: 0.0}, seed=6), "k_in_pm1_worse")["verdict"] == "no"
-    # K = 2, 3, 4 within a few % and noisy, few draws -> undecided, with the draws that would decide it
-    row = _verdict(synthetic_runs({2.0: 0.0, 3.0: 0.02, 4.0: 0.05}, seed=7, draw_sd=0.1, noise_sd=0.3, n_draws=12),
+    # K = 4 best by a few %, noisy, few draws: K = 2, 3 not screened out, not within 5 % -> undecided
+    row = _verdict(synthetic_runs({2.0: 0.05, 3.0: 0.02, 4.0: 0.0}, seed=7, draw_sd=0.1, noise_sd=0.3, n_draws=12),
                    "k2_or_k3_best")
     assert row["verdict"] == "undecided" and row["draws_needed"] > 12
     assert f"about {int(row['draws_needed'])} draws" in row["reason"]

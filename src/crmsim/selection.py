@@ -70,7 +70,7 @@ __all__ = [
     "Margin", "resolve_delta", "kn_eta", "KNResult", "KNBatch", "kn_step", "kn_batch",
     "SubsetResult", "subset_select", "subset_batch", "TostResult", "tost_paired",
     "EquivalenceResult", "equivalence_test", "draws_to_detect", "draws_to_show_equivalence",
-    "draws_to_decide", "verdict", "VERDICTS",
+    "draws_to_decide", "verdict", "VERDICTS", "Looks", "SCREEN_STATUS", "ScreenBatch", "screen_batch",
 ]
 
 #: The four verdicts of :func:`verdict`.
@@ -561,6 +561,130 @@ def equivalence_test(y, members: Sequence[int] | None, delta, alpha: float = 0.0
                              all(rej), dl, alpha, correction)
 
 
+# ------------------------------------------------------------------- sequential screening
+@dataclass(frozen=True)
+class Looks:
+    """When a study's verdicts are looked at.
+
+    ``block`` None: once, at the draws present (a study of fixed size; ``max_draws``, if
+    given, truncates).  Otherwise every ``block`` draws up to ``max_draws`` (a sequential
+    study, crmsim.sequential): the looks are block, 2 block, ... and max_draws itself.
+    """
+
+    max_draws: int | None = None
+    block: int | None = None
+
+    def __post_init__(self):
+        if self.max_draws is not None:
+            _check_int("max_draws", self.max_draws, 2)
+        if self.block is not None:
+            _check_int("block", self.block, 2)
+            if self.max_draws is None or self.max_draws < self.block:
+                raise ConfigError("max_draws", self.max_draws, f"an integer >= block = {self.block}")
+
+    @property
+    def planned(self) -> int:
+        """Number of looks the study may take (the Bonferroni divisor of every look's error rate)."""
+        return 1 if self.block is None else -(-int(self.max_draws) // int(self.block))
+
+    def points(self, n: int) -> tuple[int, ...]:
+        """The looks (draw counts) that ``n`` draws present have reached, in order."""
+        if self.block is None:
+            return (n if self.max_draws is None else min(n, int(self.max_draws)),)
+        pts = list(range(int(self.block), int(self.max_draws), int(self.block))) + [int(self.max_draws)]
+        return tuple(p for p in pts if p <= n)
+
+    def final(self, n: int) -> bool:
+        """True when ``n`` draws reach the last look (no more draws will come)."""
+        return self.block is None or n >= int(self.max_draws)
+
+
+#: Outcome codes of :func:`screen_batch` (index = code).
+SCREEN_STATUS = ("open", "yes", "no", "equivalent", "undecided")
+
+
+class ScreenBatch(NamedTuple):
+    """:func:`screen_batch` per repetition ``r``: ``status[r]`` an index into
+    :data:`SCREEN_STATUS`; ``n_draws[r]`` the look at which it was decided (or the last
+    look reached); ``alive[r, i]`` the survivors then; ``eliminated_at[r, i]`` the look at
+    which i was screened out (0 = never); ``delta[r]`` the margin at that look;
+    ``alpha_look`` the error rate of each look (alpha / planned looks)."""
+
+    status: np.ndarray
+    n_draws: np.ndarray
+    alive: np.ndarray
+    eliminated_at: np.ndarray
+    delta: np.ndarray
+    alpha_look: float
+
+
+def _tost_p_batch(dbar: np.ndarray, se: np.ndarray, delta: np.ndarray, df: int) -> np.ndarray:
+    """TOST p-values max(P(T > (dbar + delta)/se), P(T > (delta - dbar)/se)) with T ~ t(df); se = 0 is exact."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lo = sps.t.sf((dbar + delta) / se, df)
+        hi = sps.t.sf((delta - dbar) / se, df)
+    p = np.maximum(lo, hi)
+    exact = np.where(np.abs(dbar) < delta, 0.0, 1.0)
+    return np.where(se > 0, p, exact)
+
+
+def _screen_core(Y: np.ndarray, in_claim: np.ndarray, delta, alpha: float, looks: Looks) -> ScreenBatch:
+    R, n, k = Y.shape
+    a = alpha / looks.planned
+    status = np.zeros(R, dtype=np.int64)
+    n_draws = np.zeros(R, dtype=np.int64)
+    alive = np.ones((R, k), dtype=bool)
+    elim = np.zeros((R, k), dtype=np.int64)
+    dl = np.full(R, np.nan)
+    iu = np.triu(np.ones((k, k), dtype=bool), 1)
+    for nl in looks.points(n):
+        act = status == 0
+        if not act.any():
+            break
+        X = np.where(alive[:, None, :], Y[:, :nl, :], 0.0)        # screened-out columns may be NaN later
+        m = X.mean(axis=1)
+        S2 = _difference_variances(X, m)
+        se = np.sqrt(S2 / nl)
+        t = float(sps.t.ppf(1.0 - a / (k - 1), nl - 1))
+        beaten = ((m[:, :, None] > m[:, None, :] + t * se) & alive[:, None, :]).any(axis=2)
+        newly = act[:, None] & alive & beaten
+        elim[newly] = nl
+        alive &= ~newly
+        n_draws[act] = nl
+        in_c = (alive & in_claim).any(axis=1)
+        out_c = (alive & ~in_claim).any(axis=1)
+        level = np.where(alive, m, np.inf).min(axis=1)
+        d_look = _margins(delta, level[:, None])
+        dl[act] = d_look[act]
+        dbar = m[:, None, :] - m[:, :, None]                          # mean of y_j - y_i at [i, j]
+        p = _tost_p_batch(dbar, se, d_look[:, None, None], nl - 1)
+        pairs = alive[:, :, None] & alive[:, None, :] & iu
+        equiv = np.where(pairs, p < a, True).all(axis=(1, 2))      # intersection-union: every pair within delta
+        status[act & ~out_c] = 1
+        status[act & out_c & ~in_c] = 2
+        status[act & out_c & in_c & equiv] = 3
+    if looks.final(n):
+        status[status == 0] = 4
+    return ScreenBatch(status, n_draws, alive, elim, dl, a)
+
+
+def screen_batch(y, claim_mask, delta, alpha: float = 0.05, looks: Looks | None = None) -> ScreenBatch:
+    """Sequential screening on ``y[repetition, draw, alternative]`` for the claim
+    "the best alternative is in C" (``claim_mask[i]`` True for i in C), vectorised over
+    repetitions (the entry point for coverage studies).  See :func:`screen_step`."""
+    Y = _as_draws(y, ndim=3, allow_nan=True)
+    mask = np.asarray(claim_mask, dtype=bool)
+    if mask.shape != (Y.shape[2],) or not mask.any():
+        raise ConfigError("claim", claim_mask, f"a mask over the {Y.shape[2]} alternatives with at least one True")
+    looks = looks or Looks()
+    if not looks.points(Y.shape[1]):
+        raise ConfigError("y", f"{Y.shape[1]} draws", f"at least the first look ({looks.block} draws)")
+    first = looks.points(Y.shape[1])[0]
+    if not np.isfinite(Y[:, :first]).all():
+        raise ConfigError("y", "a non-finite value before the first look", "finite values up to the first look")
+    return _screen_core(Y, mask, _check_delta_spec(delta), _check_alpha(alpha), looks)
+
+
 # ---------------------------------------------------------------------------- power
 def _check_power(power) -> float:
     if not (isinstance(power, (int, float, np.floating)) and 0.0 < float(power) < 1.0):
@@ -647,15 +771,72 @@ def draws_to_decide(diff: float, sd_diff: float, delta: float, alpha: float = 0.
 
 
 # -------------------------------------------------------------------------- verdict
+def _cross_draws(Y, inside, outside, used, dl, a_pair, power) -> float:
+    """Draws a power calculation says would settle every pair across C and not C (max over the pairs)."""
+    n_pow = 0.0
+    for i in inside:
+        for j in outside:
+            d = Y[:used, j] - Y[:used, i]
+            n_pow = max(n_pow, draws_to_decide(float(d.mean()), float(d.std(ddof=1)), dl, a_pair, power))
+    return n_pow
+
+
+def _screen_verdict(Y, C, labels, spec, alpha, looks: Looks, name, unit, power, claim_s):
+    """The 'screen' procedure of :func:`verdict`: (verdict, statement, survivors, draws used, delta, eq, needed)."""
+    mask = np.zeros(Y.shape[1], dtype=bool)
+    mask[sorted(C)] = True
+    b = screen_batch(Y[None], mask, spec, alpha, looks)
+    v = SCREEN_STATUS[int(b.status[0])]
+    S = [int(i) for i in np.flatnonzero(b.alive[0])]
+    used, dl, a = int(b.n_draws[0]), float(b.delta[0]), b.alpha_look
+    pct = _pct(alpha)
+    S_s, d_s = _fmt_set(labels[i] for i in S), _fmt_delta(dl, unit)
+    look = (f"{looks.planned} looks, α/{looks.planned} each" if looks.planned > 1 else "one look")
+    tail = f"(sequential screening, δ = {d_s}, α = {100 * alpha:g} %, {look}, {used} draws)"
+    eq, needed = None, None
+    if v == "yes":
+        text = f"With probability ≥ {pct}, the best {name} is in {claim_s}: every {name} outside it is worse {tail}."
+    elif v == "no":
+        text = f"With probability ≥ {pct}, the best {name} is not in {claim_s}: it is in {S_s} {tail}."
+    elif v == "equivalent":
+        eq = equivalence_test(Y[:used][:, S], None, dl, a, "none")
+        text = (f"With probability ≥ {pct}, the best {name} is in {S_s}, and these are all within ±{d_s} of "
+                f"each other (paired TOST, intersection-union), so whether it is in {claim_s} does not matter "
+                f"at this margin {tail}.")
+    else:
+        inside, outside = [i for i in S if i in C], [i for i in S if i not in C]
+        n_pow = _cross_draws(Y, inside, outside, used, dl, a / max(1, len(inside) * len(outside)), power)
+        needed = None if math.isinf(n_pow) else int(max(math.ceil(n_pow), used + 1))
+        how = (f"at power {100 * power:g} %, about {needed} draws in all would decide it"
+               if needed is not None else "no finite number of draws is predicted to decide it")
+        state = "the draws ran out" if v == "undecided" else "more draws are due"
+        text = (f"Undecided after {used} draws ({state}): the contenders {S_s} include {name} in and out of "
+                f"{claim_s}; {how} {tail}.")
+        v = "undecided"
+    return v, text, S, used, dl, eq, needed
+
+
 def verdict(y, claim: Iterable, delta, *, alpha: float = 0.05, procedure: str = "kn",
             n0: int = 10, max_draws: int | None = None, labels: Sequence | None = None,
             name: str = "K", unit: str = "", power: float = 0.8,
-            correction: str = "holm") -> tuple[str, dict]:
+            correction: str = "holm", looks: Looks | None = None) -> tuple[str, dict]:
     """Verdict on the claim "the best alternative (smallest mean) is in the set C".
 
     ``y[draw, alternative]``: paired draws; ``labels``: one label per column (e.g. the
     K values, default 0..k-1); ``claim``: the labels in C.  ``procedure``:
 
+    * ``"screen"``: :func:`screen_batch` at ``looks`` (default: one look at the draws
+      present, truncated at ``max_draws``).  At each look every alternative that a
+      surviving one beats by a one-sided paired t bound at alpha / (looks (k - 1)) is
+      screened out for good; the verdict is ``yes`` / ``no`` as soon as the survivors lie
+      inside / outside C, ``equivalent`` as soon as they straddle C and are all within
+      +-delta of each other (paired TOST at alpha / looks for every pair: an
+      intersection-union test), ``undecided`` when the last look passes without either.
+      Guarantee unconditional (any means, any correlation; normal rows): the best is
+      screened out at some look with probability <= alpha (Bonferroni over the looks and
+      the k - 1 comparisons of the best).  No indifference-zone assumption, so an
+      obviously worse K goes within a few draws whatever delta is; delta only settles
+      near-ties.
     * ``"kn"``: :func:`kn_step` on the draws (``n0``, ``max_draws`` as there); the
       *contenders* S are its survivors.  Guarantee conditional on the best being at least
       delta better than every other (indifference zone).
@@ -711,6 +892,13 @@ def verdict(y, claim: Iterable, delta, *, alpha: float = 0.05, procedure: str = 
     spec = _check_delta_spec(delta)
     pct = _pct(alpha)
 
+    if procedure == "screen":
+        if not np.isfinite(Y).all():
+            _as_draws(Y)                                    # raises the NaN error
+        v, text, S, used, dl, eq, needed = _screen_verdict(
+            Y, C, labels, spec, alpha, looks or Looks(max_draws=max_draws), name, unit, power, claim_s)
+        return v, _details(v, "sequential screening (Bonferroni over looks)", C, labels, dl, spec, alpha, used, S,
+                           None, "screen", needed, eq, text)
     if procedure == "kn":
         res = kn_step(Y, spec, alpha, n0, max_draws)
         S, used, dl = list(res.survivors), res.n_draws, res.delta
@@ -728,7 +916,7 @@ def verdict(y, claim: Iterable, delta, *, alpha: float = 0.05, procedure: str = 
         final_look = True
         cond = ""
     else:
-        raise ConfigError("procedure", procedure, "'kn' or 'subset'")
+        raise ConfigError("procedure", procedure, "'screen', 'kn' or 'subset'")
 
     S_s = _fmt_set(labels[i] for i in S)
     d_s = _fmt_delta(dl, unit)
@@ -766,13 +954,7 @@ def verdict(y, claim: Iterable, delta, *, alpha: float = 0.05, procedure: str = 
                     f"so it is {'' if v == 'yes' else 'not '}in {claim_s} {tail}.")
         if v is None:
             v = "undecided"
-            cross = [(i, j) for i in inside for j in outside]
-            a_pair = alpha / len(cross)
-            n_pow = 0.0
-            for i, j in cross:
-                d = Y[:used, j] - Y[:used, i]
-                n_pow = max(n_pow, draws_to_decide(float(d.mean()), float(d.std(ddof=1)), dl,
-                                                   a_pair, power))
+            n_pow = _cross_draws(Y, inside, outside, used, dl, alpha / (len(inside) * len(outside)), power)
             if procedure == "kn":
                 n_pow = min(n_pow, res.n_bound)
             needed = None if math.isinf(n_pow) else int(max(math.ceil(n_pow), used + 1))
@@ -781,7 +963,11 @@ def verdict(y, claim: Iterable, delta, *, alpha: float = 0.05, procedure: str = 
                    "no finite number of draws is predicted to decide it")
             text = (f"Undecided after {used} draws: the contenders {S_s} include {name} in and "
                     f"out of {claim_s}; {how} {tail}.")
-    details = {
+    return v, _details(v, proc, C, labels, dl, spec, alpha, used, S, pick, status, needed, eq, text)
+
+
+def _details(v, proc, C, labels, dl, spec, alpha, used, S, pick, status, needed, eq, text) -> dict:
+    return {
         "verdict": v,
         "procedure": proc,
         "claim": [labels[i] for i in sorted(C)],
@@ -801,4 +987,3 @@ def verdict(y, claim: Iterable, delta, *, alpha: float = 0.05, procedure: str = 
         },
         "statement": text,
     }
-    return v, details

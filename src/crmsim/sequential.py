@@ -202,7 +202,8 @@ def judge(cfg: dict, study: str, runs: pd.DataFrame) -> dict[tuple, dict]:
     from .verdicts import VerdictSettings
 
     seq = settings(cfg, study)
-    v = verdicts(runs, list(seq.measures), settings=VerdictSettings.from_config(cfg), max_draws=seq.max_draws)
+    v = verdicts(runs, list(seq.measures), settings=VerdictSettings.from_config(cfg), max_draws=seq.max_draws,
+                 block=seq.block)
     groups: dict[tuple, dict] = {}
     for row in v.to_dict("records"):
         if row["claim"] in K_CLAIMS:

@@ -36,6 +36,7 @@ next to every verdict for that reason.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import zlib
 from dataclasses import dataclass
@@ -46,6 +47,7 @@ import pandas as pd
 from scipy import stats as sps
 
 from . import verdicts as _verdicts
+from .selection import Looks
 from .verdicts import VerdictSettings
 
 #: Default grouping of the K comparison (one test per group and measure).
@@ -589,14 +591,15 @@ def _noise_arm_models(runs: pd.DataFrame) -> set:
 
 def verdicts(runs: pd.DataFrame, measures=None, *, settings: VerdictSettings | None = None,
              group_by: Sequence[str] = GROUP_KEYS, rate_K=None, max_draws: int | None = None,
-             alpha: float | None = None) -> pd.DataFrame:
+             block: int | None = None, alpha: float | None = None) -> pd.DataFrame:
     """The paper's claims per group and measure: 'yes' | 'no' | 'equivalent' | 'undecided' | 'n/a'.
 
-    The decisions are made by :mod:`crmsim.verdicts` (KN selection for the two K claims,
+    The decisions are made by :mod:`crmsim.verdicts` (the sequential screening or KN for the two K claims,
     TOST / one-sided t across rates for the rate claim), at ``settings`` (error rate,
     first stage, margin per measure; defaults: alpha 0.05, n0 10, delta 5 % of the best
     level).  ``max_draws``: the study's draw budget (KN at its budget is a final look; by
-    default the draws present, as in a study of fixed size).
+    default the draws present, as in a study of fixed size); ``block``: the round size of a
+    sequential study (its looks, crmsim.selection.Looks; None: one look).
     K claims per (trajectory, omega_r1_dps, imu_model); the rate claim per
     (trajectory, imu_model, K) over omega_r1_dps >= 20 deg/s (rows with
     omega_r1_dps = NaN), with one 'n/a' row per (trajectory, imu_model, measure) that
@@ -606,7 +609,7 @@ def verdicts(runs: pd.DataFrame, measures=None, *, settings: VerdictSettings | N
     """
     settings = settings or VerdictSettings()
     if alpha is not None:
-        settings = VerdictSettings(alpha=alpha, n0=settings.n0, margins=settings.margins, power=settings.power)
+        settings = dataclasses.replace(settings, alpha=alpha)
     group_by = list(group_by)
     rows = []
     nan = float("nan")
@@ -629,10 +632,11 @@ def verdicts(runs: pd.DataFrame, measures=None, *, settings: VerdictSettings | N
             if str(b.key.get("imu_model")) in noise_arm:
                 claims = _verdicts.noise_floor(b.table, unit)
             else:
-                claims = _verdicts.k_claims(b.table, m, unit, settings, budget)
+                claims = _verdicts.k_claims(b.table, m, unit, settings, budget, block)
             for claim, res in claims.items():
                 rows.append({**common, **res, "claim": claim, "claim_text": CLAIMS[claim]})
     claim = "rate_above_20dps_hardly_matters"
+    rate_looks = Looks(max_draws=max_draws, block=block) if block is not None else Looks()
     df = comparison_rows(runs)
     df = df.loc[(df["omega_r1_dps"].astype(float) >= _verdicts.MIN_RATE_DPS).to_numpy()]
     if rate_K is not None:
@@ -648,7 +652,7 @@ def verdicts(runs: pd.DataFrame, measures=None, *, settings: VerdictSettings | N
             means = b.table.to_numpy(dtype=float).mean(axis=0) if b.n_draws_used else [nan]
             rows.append({"trajectory": b.key["trajectory"], "omega_r1_dps": nan, "imu_model": b.key["imu_model"],
                          "K": float(b.key["K"]), "measure": m, "unit": unit, "claim": claim,
-                         "claim_text": CLAIMS[claim], **_verdicts.rate_claim(b.table, m, unit, settings),
+                         "claim_text": CLAIMS[claim], **_verdicts.rate_claim(b.table, m, unit, settings, rate_looks),
                          "best_K": nan, "best_mean": float(np.min(means)), "best_median": nan,
                          "indistinguishable_K": "", "n_K": 1, "n_draws_used": b.n_draws_used,
                          "n_draws_dropped_diverged": b.n_draws_dropped_diverged, "friedman_p": nan})

@@ -5,14 +5,21 @@ error realisation at every K of a group: common random numbers), judged by the
 ranking-and-selection procedures of :mod:`crmsim.selection`:
 
 * ``k2_or_k3_best`` ("K = 2 or 3 best"), per (trajectory, omega_r1, IMU model):
-  the KN procedure (Kim & Nelson 2001) on the K of the group, claim set {2, 3}.
+  by default the sequential screening of :func:`crmsim.selection.verdict`
+  (``procedure: screen``; ``kn``: the KN procedure of Kim & Nelson 2001) on the K of
+  the group, claim set {2, 3}.
 * ``k_in_pm1_worse`` ("K in [-1, 1] worse"): the same procedure, claim set = the K
-  outside [-1, 1]; ``yes`` means every tested K in [-1, 1] was eliminated as worse.
+  outside [-1, 1]; ``yes`` means every tested K in [-1, 1] was screened out as worse.
 * ``rate_above_20dps_hardly_matters``, per (trajectory, IMU model, K) over the rates
   >= 20 deg/s: ``yes`` if every pair of rates is within +-delta (paired TOST with
   Holm's correction), ``no`` if the largest paired difference exceeds delta
   significantly (one-sided paired t test of d - delta > 0, Bonferroni over the pairs),
   ``undecided`` otherwise, with the draws a power calculation says would decide it.
+
+Looks: a sequential study looks at its verdicts after every block of draws
+(:class:`crmsim.selection.Looks`); every test of every look is then at alpha divided
+by the number of looks the study may take (Bonferroni), so the stated probability
+holds however many looks were taken.
 
 ``delta`` is the indifference margin (:class:`VerdictSettings`): relative to the best
 level and/or absolute, per measure, documented in config/config.yaml under ``verdicts``.
@@ -44,6 +51,8 @@ DEFAULT_ALPHA = 0.05
 DEFAULT_N0 = 10
 #: Default indifference margin: 5 % of the best level.
 DEFAULT_MARGIN = {"relative": 0.05}
+#: Procedures for the K claims (crmsim.selection.verdict); the first is the default.
+PROCEDURES = ("screen", "kn")
 
 
 @dataclass(frozen=True)
@@ -54,6 +63,7 @@ class VerdictSettings:
     n0: int = DEFAULT_N0
     margins: dict = field(default_factory=lambda: {"default": dict(DEFAULT_MARGIN)})
     power: float = 0.8
+    procedure: str = PROCEDURES[0]
 
     @classmethod
     def from_config(cls, cfg: dict | None) -> "VerdictSettings":
@@ -62,7 +72,7 @@ class VerdictSettings:
         margins = {"default": dict(DEFAULT_MARGIN)}
         margins.update({k: dict(v) for k, v in (block.get("margins") or {}).items()})
         return cls(alpha=float(block.get("alpha", DEFAULT_ALPHA)), n0=int(block.get("n0", DEFAULT_N0)),
-                   margins=margins)
+                   margins=margins, procedure=str(block.get("procedure", PROCEDURES[0])))
 
     def margin(self, measure: str) -> selection.Margin:
         m = self.margins.get(measure, self.margins["default"])
@@ -90,16 +100,21 @@ def na_row(reason: str) -> dict:
 
 
 def k_claims(table: pd.DataFrame, measure: str, unit: str, settings: VerdictSettings,
-             max_draws: int | None = None) -> dict[str, dict]:
-    """Verdicts of the two K claims on one group's paired table (draws x K, measure values)."""
+             max_draws: int | None = None, block: int | None = None) -> dict[str, dict]:
+    """Verdicts of the two K claims on one group's paired table (draws x K, measure values).
+
+    ``max_draws``: the study's draw budget; ``block``: its round size if it is sequential
+    (the looks, :class:`crmsim.selection.Looks`), None for a study of fixed size."""
     levels = [float(k) for k in table.columns]
     y = table.to_numpy(dtype=float)
     out = {}
     if len(levels) < 2:
         return {c: na_row(f"only one K tested (K = {_set(levels)})") for c in ("k2_or_k3_best", "k_in_pm1_worse")}
-    if len(y) < max(settings.n0, 2):
-        return {c: na_row(f"{len(y)} complete draw(s), fewer than the first stage n0 = {settings.n0}")
+    first = settings.n0 if settings.procedure == "kn" else (block or 2)
+    if len(y) < max(first, 2):
+        return {c: na_row(f"{len(y)} complete draw(s), fewer than the first look ({first} draws)")
                 for c in ("k2_or_k3_best", "k_in_pm1_worse")}
+    looks = selection.Looks(max_draws=max_draws if block is not None else None, block=block)
     sets = {
         "k2_or_k3_best": ([k for k in levels if math.isclose(k, 2.0) or math.isclose(k, 3.0)],
                           "neither K = 2 nor K = 3 tested"),
@@ -113,10 +128,10 @@ def k_claims(table: pd.DataFrame, measure: str, unit: str, settings: VerdictSett
         if claim == "k_in_pm1_worse" and len(members) == len(levels):
             out[claim] = na_row("no K in [-1, 1] tested")
             continue
-        v, d = selection.verdict(y, members, settings.margin(measure), alpha=settings.alpha, procedure="kn",
-                                 n0=settings.n0, max_draws=max_draws, labels=levels, unit=unit,
-                                 power=settings.power)
-        if v in ("yes", "no"):
+        v, d = selection.verdict(y, members, settings.margin(measure), alpha=settings.alpha,
+                                 procedure=settings.procedure, n0=settings.n0, max_draws=max_draws, labels=levels,
+                                 unit=unit, power=settings.power, looks=looks)
+        if v in ("yes", "no") and settings.procedure == "kn":
             v, d = _unless_equivalent(y, levels, members, v, d, settings, unit)
         out[claim] = _row(v, d)
     return out
@@ -162,23 +177,28 @@ def noise_floor(table: pd.DataFrame, unit: str) -> dict[str, dict]:
     return {c: na_row(reason) for c in ("k2_or_k3_best", "k_in_pm1_worse")}
 
 
-def rate_claim(table: pd.DataFrame, measure: str, unit: str, settings: VerdictSettings) -> dict:
-    """Verdict of the rate claim on one same-K table (draws x omega_r1_dps >= MIN_RATE_DPS)."""
+def rate_claim(table: pd.DataFrame, measure: str, unit: str, settings: VerdictSettings,
+               looks: selection.Looks | None = None) -> dict:
+    """Verdict of the rate claim on one same-K table (draws x omega_r1_dps >= MIN_RATE_DPS).
+
+    ``looks``: the study's looks (default one); each test is at alpha / looks.planned."""
     rates = [float(w) for w in table.columns]
     y = table.to_numpy(dtype=float)
     if len(rates) < 2:
         return na_row(f"only one rate >= {_fmt(MIN_RATE_DPS)} deg/s tested")
     if len(y) < 2:
         return na_row(f"{len(y)} complete draw(s)")
-    alpha = settings.alpha
+    n_looks = (looks or selection.Looks()).planned
+    pct = f"{100 * (1 - settings.alpha):g} %"
+    alpha = settings.alpha / n_looks
     spec = settings.margin(measure)
     delta = selection.resolve_delta(spec, float(np.min(y.mean(axis=0))))
-    pct = f"{100 * (1 - alpha):g} %"
+    look = f", {n_looks} looks, α/{n_looks} each" if n_looks > 1 else ""
     tail = (f"(paired TOST and one-sided t tests, Holm/Bonferroni over {len(rates)} rates, δ = {delta:.3g} {unit}, "
-            f"α = {100 * alpha:g} %, {len(y)} draws)")
+            f"α = {100 * settings.alpha:g} %{look}, {len(y)} draws)")
     proc = "paired TOST (Holm) / one-sided t (Bonferroni) across rates"
     eq = selection.equivalence_test(y, None, delta, alpha)
-    base = {"procedure": proc, "delta": delta, "delta_spec": spec.describe(), "alpha": alpha,
+    base = {"procedure": proc, "delta": delta, "delta_spec": spec.describe(), "alpha": settings.alpha,
             "selected_set": ""}
     if eq.all_equivalent:
         return {**base, "verdict": "yes", "draws_needed": None,

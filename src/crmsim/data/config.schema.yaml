@@ -186,6 +186,11 @@ properties:
     additionalProperties: false
     properties:
       alpha: {type: number, exclusiveMinimum: 0, maximum: 0.5, description: "error rate of every verdict (default 0.05)"}
+      procedure:
+        enum: [screen, kn]
+        description: >-
+          how the K claims are decided: screen (sequential screening, Bonferroni over looks; the default) or kn
+          (the KN indifference-zone procedure of Kim and Nelson 2001)
       n0: {type: integer, minimum: 2, maximum: 10000, description: "first-stage draws of the KN procedure (default 10)"}
       margins:
         description: "indifference margin per measure name, or 'default' (default: 5 % of the best level)"
