@@ -435,10 +435,9 @@ def test_screen_verdict_replays_looks_and_states_them():
     # the answer after a look is the answer of the draws up to it: extra rows beyond the budget change nothing
     more = np.vstack([y, _tie_data(rng, 40, offset=0.25)])
     assert sel.verdict(more, [2, 3], 0.5, labels=LABELS, procedure="screen", looks=LOOKS) == (v, d)
-    # before the budget is reached an open answer is 'undecided' with 'more draws are due'
+    # before the budget is reached the answer is that of the looks so far
     v2, d2 = sel.verdict(y[:30], [2, 3], 0.5, labels=LABELS, procedure="screen", looks=LOOKS)
-    if d2["draws_used"] == 30 and v2 == "undecided":
-        assert "more draws are due" in d2["statement"]
+    assert d2["draws_used"] <= 30 and v2 in ("equivalent", "undecided")
     with pytest.raises(ConfigError, match="y"):
         sel.verdict(np.where(np.arange(60)[:, None] == 3, np.nan, y), [2, 3], 0.5, labels=LABELS,
                     procedure="screen", looks=LOOKS)

@@ -16,7 +16,7 @@ CFG = {
                    "tie": {"spec": "paper_table1", "distribution": "normal"}},
     "verdicts": {"n0": 5},
     "studies": {"s": {"trajectories": ["stationary"], "duration_s": {"stationary": 1}, "imu_models": ["clear", "tie"],
-                      "sequential": {"block": 10, "max_draws": 30},
+                      "sequential": {"block": 10, "max_draws": 30, "futility": 1000},
                       "schemes": [{"scheme": "sins"}, {"scheme": "crm", "omega_r1_dps": [60], "k": [1, 3]}]}},
 }
 
@@ -205,6 +205,27 @@ def test_a_clear_winner_closes_after_round_0_and_a_near_tie_runs_to_the_budget(c
     assert _state(decisions[-1], "K", "clear") == [clear]                          # closed entries carried over
     # one rate per K here: no rate group to judge
     assert not [g for g in decisions[0]["groups"] if g["kind"] == "rate"]
+
+
+def test_a_group_that_would_need_far_more_than_the_budget_stops_as_futile(cfg, full):
+    """The near tie needs thousands of draws (sd 0.7 of the differences against a 5 % margin of 0.05):
+    with the default futility (2 x the 30-draw budget) it stops after round 1, undecided, stating them;
+    the clear group is unaffected."""
+    cfg2 = config.validate_config(_cfg(sequential={"block": 10, "max_draws": 30}))
+    assert cfg2["studies"]["s"]["sequential"]["futility"] == sequential.DEFAULT_FUTILITY == 2
+    decisions, scheduled = _run_rounds(cfg2, full)
+    assert [d["round"] for d in decisions] == [0, 1] and decisions[-1]["next_round"] is None
+    (tie,) = _state(decisions[0], "K", "tie")
+    assert tie["state"] == "open"                                  # round 0 never stops a group as futile
+    (tie,) = _state(decisions[-1], "K", "tie")
+    assert tie["state"] == "futile" and tie["draws"] == 20 and tie["draws_needed"] > 2 * 30
+    assert tie["verdicts"]["horizontal_position_final"]["k2_or_k3_best"] == "undecided"
+    (clear,) = _state(decisions[-1], "K", "clear")
+    assert clear["state"] == "decided" and clear["draws"] == 10
+    assert "1 stopped as futile" in sequential.summary(decisions[-1])
+    # a futility factor beyond what the tie asks for keeps it running to the budget
+    (tie,) = _state(_run_rounds(cfg, full)[0][-1], "K", "tie")
+    assert tie["state"] == "budget" and tie["draws"] == 30
 
 
 def test_decisions_are_deterministic_and_independent_of_row_order(cfg, full):

@@ -809,8 +809,7 @@ def _screen_verdict(Y, C, labels, spec, alpha, looks: Looks, name, unit, power, 
         needed = None if math.isinf(n_pow) else int(max(math.ceil(n_pow), used + 1))
         how = (f"at power {100 * power:g} %, about {needed} draws in all would decide it"
                if needed is not None else "no finite number of draws is predicted to decide it")
-        state = "the draws ran out" if v == "undecided" else "more draws are due"
-        text = (f"Undecided after {used} draws ({state}): the contenders {S_s} include {name} in and out of "
+        text = (f"Undecided after {used} draws: the contenders {S_s} include {name} in and out of "
                 f"{claim_s}; {how} {tail}.")
         v = "undecided"
     return v, text, S, used, dl, eq, needed

@@ -11,7 +11,10 @@ budget N as ``max_draws``, so an open KN procedure reports 'undecided') say whic
   imu_model, K) is **open** after round r while one of its verdicts on the
   sequential measures is 'undecided' and the round did not reach N;
 * a group that closed stays closed ('decided': no verdict undecided, 'n/a'
-  included, which more draws would not change; 'budget': undecided at N draws).
+  included, which more draws would not change; 'budget': undecided at N draws;
+  'futile': from the second round on, undecided and the power calculation of its
+  verdicts asks for more than ``futility`` x N draws (default 2), so that the budget
+  is spent where it can settle something; the report states the draws it would need).
   KN's answers are final once it stops; the rate claim's fixed-sample tests are
   not looked at again after they answered;
 * round r + 1 runs a plan row iff its K group or its rate group (rates >= 20 deg/s,
@@ -54,7 +57,9 @@ from .pipeline import chunk_round, read_runs_files, round_id, study_plan
 DECISION_FORMAT = "crmsim.sequential.decision/1"
 K_CLAIMS = ("k2_or_k3_best", "k_in_pm1_worse")
 RATE_CLAIM = "rate_above_20dps_hardly_matters"
-STATES = ("open", "decided", "budget")
+STATES = ("open", "decided", "budget", "futile")
+#: Default futility factor: a group stops once it would need more than this many times the budget.
+DEFAULT_FUTILITY = 2.0
 K_KEY = ("trajectory", "omega_r1_dps", "imu_model")
 RATE_KEY = ("trajectory", "imu_model", "K")
 
@@ -66,6 +71,7 @@ class Sequential:
     block: int
     max_draws: int
     measures: tuple[str, ...]
+    futility: float = DEFAULT_FUTILITY
 
     @property
     def n_rounds(self) -> int:
@@ -86,7 +92,8 @@ def settings(cfg: dict, study: str) -> Sequential | None:
     if not seq:
         return None
     return Sequential(block=int(seq["block"]), max_draws=int(seq["max_draws"]),
-                      measures=tuple(seq.get("measures") or ("horizontal_position_final",)))
+                      measures=tuple(seq.get("measures") or ("horizontal_position_final",)),
+                      futility=float(seq.get("futility", DEFAULT_FUTILITY)))
 
 
 def decision_path(study_dir, r: int) -> Path:
@@ -227,6 +234,18 @@ def _undecided(g: dict) -> bool:
     return any(v == "undecided" for claims in g["verdicts"].values() for v in claims.values())
 
 
+def _state(g: dict, r: int, hi: int, seq: Sequential) -> str:
+    """open | decided | budget | futile of a judged group after round r (draws up to hi)."""
+    if not _undecided(g):
+        return "decided"
+    if hi >= seq.max_draws:
+        return "budget"
+    need = g.get("draws_needed")
+    if r >= 1 and (need is None or need > seq.futility * seq.max_draws):
+        return "futile"
+    return "open"
+
+
 def decide(cfg: dict, study: str, r: int, runs: pd.DataFrame, previous: dict | None) -> dict:
     """The decision after round r from the runs of rounds 0..r and the decision of round r - 1.
 
@@ -251,7 +270,7 @@ def decide(cfg: dict, study: str, r: int, runs: pd.DataFrame, previous: dict | N
         if key not in judged:
             raise ValueError(f"round {r}: the open group {key} has no runs (runs of another plan?)")
         g = judged[key]
-        state = ("open" if hi < seq.max_draws else "budget") if _undecided(g) else "decided"
+        state = _state(g, r, hi, seq)
         groups.append({**g, "state": state, "round": r, "draws": hi})
     n_open = sum(g["state"] == "open" for g in groups)
     return {"format": DECISION_FORMAT, "study": study, "round": r, "draws": [lo, hi], "block": seq.block,
@@ -295,7 +314,8 @@ def summary(decision: dict) -> str:
     nxt = "no further round" if decision["next_round"] is None else f"round {decision['next_round']} next"
     lo, hi = decision["draws"]
     return (f"{decision['study']} round {decision['round']} (draws {lo}..{hi - 1}): {counts['open']} group(s) open, "
-            f"{counts['decided']} decided, {counts['budget']} at the budget of {decision['max_draws']} draws; {nxt}")
+            f"{counts['decided']} decided, {counts['budget']} at the budget of {decision['max_draws']} draws, "
+            f"{counts['futile']} stopped as futile; {nxt}")
 
 
 # --------------------------------------------------------------------------- file-level steps

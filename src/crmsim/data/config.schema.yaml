@@ -145,6 +145,14 @@ $defs:
         properties:
           block: {type: integer, minimum: 2, maximum: 1000000, description: draws per round (round 0 has block draws)}
           max_draws: {type: integer, minimum: 2, maximum: 1000000, description: most draws any group gets}
+          futility:
+            type: number
+            minimum: 1
+            maximum: 1000
+            default: 2
+            description: >-
+              from the second round on, an undecided group stops (state futile) when the draws its power calculation
+              asks for exceed futility x max_draws
           measures:
             description: the measures whose verdicts decide whether a group needs more draws
             type: array
