@@ -46,7 +46,7 @@ def imu_model_digest(model: dict) -> str:
     return hashlib.blake2b(json.dumps(parts).encode(), digest_size=6).hexdigest()
 
 
-def run_id(row: dict, model_digest: str) -> str:
+def _run_id_key(row: dict, model_digest: str) -> dict:
     key = {k: row[k] for k in ("trajectory", "scheme", "omega_r1_dps", "omega_r2_dps", "draw", "seed", "earth",
                                "rate_hz", "spin")}
     key["duration_s"] = None if (row["duration_s"] is None or math.isnan(row["duration_s"])) else row["duration_s"]
@@ -58,7 +58,31 @@ def run_id(row: dict, model_digest: str) -> str:
         # arms of two models can have the same content (the same noise levels; no noise: constants arm =
         # total): the base model keeps them apart, so no arm's rows are dropped as duplicates of another's
         key["arm"] = [row["base_imu_model"], row["arm"]]
-    return hashlib.blake2b(json.dumps(key, sort_keys=True).encode(), digest_size=8).hexdigest()
+    return key
+
+
+def _hash_id(text: str) -> str:
+    return hashlib.blake2b(text.encode(), digest_size=8).hexdigest()
+
+
+def run_id(row: dict, model_digest: str) -> str:
+    """Content id of one run: a hash of everything that decides its result (the setting, the IMU model's
+    values, the draw and the seed), so equal runs of two studies share it."""
+    return _hash_id(json.dumps(_run_id_key(row, model_digest), sort_keys=True))
+
+
+#: Stand-in draw number in :func:`run_ids`' template (never a real draw: draws are < 10**6 per study).
+_DRAW_MARK = 987654321987
+
+
+def run_ids(row: dict, model_digest: str, draws) -> list[str]:
+    """:func:`run_id` of ``row`` at each draw of ``draws``, with the canonical JSON written once per setting
+    (a sequential study's plan has up to 10**6 rows)."""
+    template = json.dumps(_run_id_key({**row, "draw": _DRAW_MARK}, model_digest), sort_keys=True)
+    head, mark, tail = template.partition(f'"draw": {_DRAW_MARK}')
+    if not mark or str(_DRAW_MARK) in head + tail:
+        return [run_id({**row, "draw": int(d)}, model_digest) for d in draws]
+    return [_hash_id(f'{head}"draw": {int(d)}{tail}') for d in draws]
 
 
 def scheme_options(entry: dict) -> str:
@@ -130,15 +154,14 @@ def expand_study(cfg: dict, study: str) -> pd.DataFrame:
             opts = scheme_options(entry)
             for kind, w1, w2, K in _scheme_settings(entry, f"studies.{study}.schemes[{i}]"):
                 for m in model_names:
-                    for d in range(draws):
-                        row = dict(study=study, trajectory=traj, scheme=kind, K=K, omega_r1_dps=w1, omega_r2_dps=w2,
-                                   imu_model=m, base_imu_model=arms[m][0], arm=arms[m][1], draw=d, seed=seed,
-                                   earth=st.get("earth", cfg["earth"]),
-                                   rate_hz=float(st.get("rate_hz", cfg["rate_hz"])), duration_s=float(dur),
-                                   spin=st.get("spin", cfg["spin"]), scheme_options=opts,
-                                   timeseries=bool(d < ts_draws and traj in ts_traj))
-                        row["run_id"] = run_id(row, digests[m])
-                        rows.append(row)
+                    base = dict(study=study, trajectory=traj, scheme=kind, K=K, omega_r1_dps=w1, omega_r2_dps=w2,
+                                imu_model=m, base_imu_model=arms[m][0], arm=arms[m][1], draw=0, seed=seed,
+                                earth=st.get("earth", cfg["earth"]),
+                                rate_hz=float(st.get("rate_hz", cfg["rate_hz"])), duration_s=float(dur),
+                                spin=st.get("spin", cfg["spin"]), scheme_options=opts, timeseries=False)
+                    for d, rid in zip(range(draws), run_ids(base, digests[m], range(draws))):
+                        rows.append({**base, "draw": d, "timeseries": bool(d < ts_draws and traj in ts_traj),
+                                     "run_id": rid})
     df = pd.DataFrame(rows, columns=PLAN_COLUMNS)
     df = df.drop_duplicates("run_id").reset_index(drop=True)
     return df
@@ -180,9 +203,16 @@ def _default_duration(traj: str, earth: str) -> float:
 
 def estimated_samples(plan: pd.DataFrame) -> np.ndarray:
     """IMU samples per run (ballistic flights from a cheap 100 Hz truth)."""
-    out = np.zeros(len(plan))
-    for i, (traj, dur, rate, earth) in enumerate(zip(plan.trajectory, plan.duration_s, plan.rate_hz, plan.earth)):
-        out[i] = (dur if not math.isnan(dur) else _default_duration(traj, earth)) * rate
+    dur = plan.duration_s.to_numpy(dtype=float)
+    rate = plan.rate_hz.to_numpy(dtype=float)
+    out = dur * rate
+    own = np.isnan(dur)                          # runs of the trajectory's own length
+    if own.any():
+        traj = plan.trajectory.astype(str).to_numpy()
+        earth = plan.earth.astype(str).to_numpy()
+        for t, e in sorted(set(zip(traj[own].tolist(), earth[own].tolist()))):
+            m = own & (traj == t) & (earth == e)
+            out[m] = _default_duration(t, e) * rate[m]
     return out
 
 
@@ -219,13 +249,16 @@ def assign_chunks(plan: pd.DataFrame, run_samples_per_chunk: float) -> pd.DataFr
     plan = sort_plan(plan).copy()
     samples = estimated_samples(plan)
     labels = np.empty(len(plan), dtype=object)
+    setting = plan.groupby(SETTING_COLUMNS, dropna=False, sort=False).ngroup().to_numpy()
+    draw = plan["draw"].to_numpy()
+    traj, model, w1 = (plan[c].to_numpy() for c in CHUNK_GROUP_COLUMNS)
     for _, idx in plan.groupby(["study", *CHUNK_GROUP_COLUMNS], sort=False).indices.items():
-        g = plan.iloc[idx]
-        n_settings = g.groupby(SETTING_COLUMNS, dropna=False).ngroups
+        n_settings = int(np.unique(setting[idx]).size)
         per_draw = float(samples[idx].max()) * n_settings
         draws_per_block = max(1, int(run_samples_per_chunk // per_draw))
-        first = g.iloc[0]
-        for j, d in zip(idx, g.draw.to_numpy()):
-            labels[j] = chunk_label(first.trajectory, first.imu_model, first.omega_r1_dps, int(d) // draws_per_block)
+        i0 = idx[0]
+        blocks = draw[idx] // draws_per_block
+        names = {int(b): chunk_label(traj[i0], model[i0], w1[i0], int(b)) for b in np.unique(blocks)}
+        labels[idx] = [names[b] for b in blocks.tolist()]
     plan["chunk"] = labels.astype(str)
     return plan
