@@ -378,3 +378,13 @@ def test_noise_arm_is_the_floor_not_a_test_of_k():
     assert (floor.verdict == "n/a").all() and floor.reason.str.startswith("noise arm (noise alone)").all()
     judged = k[(k.imu_model == "bias_only") & (k.claim == "k2_or_k3_best")]
     assert judged.verdict.iloc[0] == "yes"                       # the same values, judged on the total arm
+    # the rate claim likewise: K = 2 at 20 and 60 deg/s, far apart (rate_exponent 1: a factor 3)
+    total = _tight({2.0: 0.0}, seed=5, rates=(20.0, 60.0), rate_exponent=1.0, with_sins=False)
+    noise = _tight({2.0: 0.0}, seed=5, rates=(20.0, 60.0), rate_exponent=1.0, with_sins=False, imu_model="m_noise")
+    runs = pd.concat([total.assign(arm="total"), noise.assign(arm="noise")], ignore_index=True)
+    for c in ("imu_model", "arm"):
+        runs[c] = runs[c].astype(str)
+    v = stats.verdicts(runs, "horizontal_position_final")
+    rate = v[(v.claim == "rate_above_20dps_hardly_matters")].set_index("imu_model")
+    assert rate.loc["bias_only", "verdict"] == "no"
+    assert rate.loc["m_noise", "verdict"] == "n/a" and rate.loc["m_noise", "reason"].startswith("noise arm")

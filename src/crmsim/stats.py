@@ -652,7 +652,9 @@ def verdicts(runs: pd.DataFrame, measures=None, *, settings: VerdictSettings | N
             means = b.table.to_numpy(dtype=float).mean(axis=0) if b.n_draws_used else [nan]
             rows.append({"trajectory": b.key["trajectory"], "omega_r1_dps": nan, "imu_model": b.key["imu_model"],
                          "K": float(b.key["K"]), "measure": m, "unit": unit, "claim": claim,
-                         "claim_text": CLAIMS[claim], **_verdicts.rate_claim(b.table, m, unit, settings, rate_looks),
+                         "claim_text": CLAIMS[claim],
+                         **(_verdicts.noise_floor_rate(b.table, unit) if str(b.key["imu_model"]) in noise_arm
+                            else _verdicts.rate_claim(b.table, m, unit, settings, rate_looks)),
                          "best_K": nan, "best_mean": float(np.min(means)), "best_median": nan,
                          "indistinguishable_K": "", "n_K": 1, "n_draws_used": b.n_draws_used,
                          "n_draws_dropped_diverged": b.n_draws_dropped_diverged, "friedman_p": nan})

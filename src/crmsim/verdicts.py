@@ -177,6 +177,14 @@ def noise_floor(table: pd.DataFrame, unit: str) -> dict[str, dict]:
     return {c: na_row(reason) for c in ("k2_or_k3_best", "k_in_pm1_worse")}
 
 
+def noise_floor_rate(table: pd.DataFrame, unit: str) -> dict:
+    """The rate claim on a noise arm: 'n/a', with the floor's range across the rates (see :func:`noise_floor`)."""
+    means = table.to_numpy(dtype=float).mean(axis=0)
+    return na_row(f"noise arm (noise alone): the floor under the constant-error arm, mean {np.min(means):.3g}–"
+                  f"{np.max(means):.3g} {unit} across omega_r1 = {_set(table.columns)} deg/s ({len(table)} draws); "
+                  f"the rate claim is judged on the total and constants arms")
+
+
 def rate_claim(table: pd.DataFrame, measure: str, unit: str, settings: VerdictSettings,
                looks: selection.Looks | None = None) -> dict:
     """Verdict of the rate claim on one same-K table (draws x omega_r1_dps >= MIN_RATE_DPS).
