@@ -63,26 +63,49 @@ report:
 #                              installation errors, no white noise or bias instability) and M_noise (M's noise
 #                              alone). The runs carry base_imu_model and arm (total | constants | noise).
 #                              Names M_constants / M_noise must not be taken by another model.
+#   sequential: {block: B, max_draws: N, growth: G, futility: F, measures: [...]}
+#                              draws in rounds (round r holds B G^r draws; G = 1 by default), each round only for
+#                              the groups whose verdict is still undecided, up to N; from the second round on a
+#                              group whose power calculation asks for more than F N draws (F = 2) stops. Every
+#                              test is then at alpha / (number of rounds). See docs/statistics.md.
+
+# How verdicts are decided (docs/statistics.md §5): error rate, procedure (screen | kn) and the indifference
+# margin per measure, relative to the best mean and/or absolute. These are the defaults.
+verdicts:
+  alpha: 0.05
+  procedure: screen
+  margins:
+    default: {relative: 0.05}
+
 studies:
-  # K sweep at fixed omega_r1 (0 is SRM; K = omega_r2 / omega_r1), plus a SINS baseline.
+  # K sweep at omega_r1 = 60 deg/s (0 is SRM; K = omega_r2 / omega_r1), plus a SINS baseline, on the paper's own
+  # two settings. Each IMU model also runs as its constant errors alone and its noise alone (arms), on the same
+  # draws. Draws come in rounds that double (200, then 400, 800, 1600: looks at 200, 600, 1400 and 3000 draws),
+  # each round only for the groups whose answer is still open (crmsim.sequential): the biases-only constants
+  # settle in the first round, Table 1's totals take more, and a group whose power calculation asks for more
+  # than twice the budget stops with that number stated.
+  # (The manoeuvre trajectories yaw_manoeuvre and accel_decel, and omega_r1 = 30, fit here as well; each costs
+  # minutes more: a 120 s or 365 s run is 2-6 stationary runs.)
   k_sweep:
-    description: "K sweep at omega_r1 = 30 and 60 deg/s on the four trajectories, two IMU models"
-    trajectories: [stationary, yaw_manoeuvre, accel_decel, ballistic]
+    description: "K sweep at omega_r1 = 60 deg/s, stationary and ballistic, two IMU models and their arms"
+    trajectories: [stationary, ballistic]
     # run length per trajectory (s); the others use their own (ballistic: until it is back at launch height)
     duration_s: {stationary: 60}
     imu_models: [bias_only, table1]
-    # paired draws per grid point
-    draws: 50
+    arms: [constants, noise]
+    sequential: {block: 200, growth: 2, max_draws: 3000}
     schemes:
       - {scheme: sins}
-      - {scheme: crm, omega_r1_dps: [30, 60], k: [-4, -3, -2, -1, "-1/2", 0, "1/4", "1/3", "1/2", 1, 2, 3, 4]}
-  # The paper's Table 5: K = 2 at eight platform-A rates, stationary.
+      - {scheme: crm, omega_r1_dps: [60], k: [-4, -3, -2, -1, "-1/2", 0, "1/4", "1/3", "1/2", 1, 2, 3, 4]}
+  # The paper's Table 5: K = 2 at eight platform-A rates, stationary (the rate claim), with the constants arm
+  # and the same rounds.
   same_k:
     description: "K = 2 with omega_r1 from 5 to 100 deg/s (paper Table 5), stationary"
     trajectories: [stationary]
     duration_s: {stationary: 60}
     imu_models: [bias_only, table1]
-    draws: 50
+    arms: [constants]
+    sequential: {block: 200, growth: 2, max_draws: 3000}
     schemes:
       - {scheme: crm, omega_r1_dps: [5, 10, 20, 30, 40, 50, 60, 100], k: [2]}
   # The paper's Table 2 rate pairs as printed (omega_r1 varies with K) and the Table 7 ballistic

@@ -116,6 +116,23 @@ def test_uneven_last_round_and_small_chunks():
         seq.draws(3)
 
 
+def test_growing_rounds_double_and_end_at_the_budget():
+    """growth 2: rounds of 10, 20, 40 draws, the last cut at max_draws; the plan's round labels, the
+    rounds' draws and the verdicts' looks are the same boundaries."""
+    c = config.validate_config(_cfg(sequential={"block": 10, "max_draws": 60, "growth": 2}))
+    seq = sequential.settings(c, "s")
+    assert config.round_bounds(10, 60, 2.0) == (10, 30, 60) and seq.n_rounds == 3
+    assert [seq.draws(r) for r in range(3)] == [(0, 10), (10, 30), (30, 60)]
+    assert seq.looks.points(45) == (10, 30) and seq.looks.planned == 3
+    p = pipeline.study_plan(c, "s")
+    rounds = p.chunk.map(sequential.chunk_round).to_numpy()
+    for r, (lo, hi) in enumerate(seq.draws(r) for r in range(3)):
+        assert set(p.draw[rounds == r]) == set(range(lo, hi))
+    assert config.round_bounds(7, 7, 3.0) == (7,) and config.round_bounds(10, 35, 1.0) == (10, 20, 30, 35)
+    with pytest.raises(ConfigError, match="growth"):
+        config.validate_config(_cfg(sequential={"block": 10, "max_draws": 60, "growth": 0.5}))
+
+
 def _decision(r, groups, next_round):
     return {"format": sequential.DECISION_FORMAT, "study": "s", "round": r, "draws": [10 * r, 10 * r + 10],
             "block": 10, "max_draws": 30, "measures": ["horizontal_position_final"], "groups": groups,

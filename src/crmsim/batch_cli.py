@@ -63,8 +63,7 @@ def check(args) -> int:
         if seq is None:
             print(f"{study}: {len(p)} runs in {p.chunk.nunique()} chunks")
         else:
-            print(f"{study}: at most {len(p)} runs in {p.chunk.nunique()} chunks (sequential: rounds of "
-                  f"{seq.block} draws, at most {seq.max_draws} per group)")
+            print(f"{study}: at most {len(p)} runs in {p.chunk.nunique()} chunks (sequential: {seq.describe()})")
     print(f"{args.config}: valid")
     return 0
 
@@ -142,8 +141,7 @@ def run_rounds(cfg: dict, study: str, full, study_dir: Path, args) -> bool:
     from .results import chunk_path
 
     seq = sequential.settings(cfg, study)
-    print(f"{study}: sequential, at most {len(full)} runs (rounds of {seq.block} draws, at most {seq.max_draws} "
-          "per group)", file=sys.stderr)
+    print(f"{study}: sequential, at most {len(full)} runs ({seq.describe()})", file=sys.stderr)
     decisions, files, previous, r = [], [], None, 0
     while True:
         rows = sequential.round_plan(full, seq, r, previous)

@@ -341,6 +341,20 @@ MAX_SEQUENTIAL_ROUNDS = 1000
 DEFAULT_KN_N0 = 10
 
 
+def round_bounds(block: int, max_draws: int, growth: float = 1.0) -> tuple[int, ...]:
+    """Draw counts at the end of each round of a sequential study: round r holds round(block growth^r)
+    draws (growth 1: every ``block`` draws), the last round ends at ``max_draws``.  The one home of the
+    round boundaries: the plan's round chunks, the rounds' decisions and the verdicts' looks read them."""
+    out, hi, r = [], 0, 0
+    while hi < int(max_draws):
+        hi = min(hi + max(1, int(round(int(block) * float(growth) ** r))), int(max_draws))
+        out.append(hi)
+        r += 1
+        if r > MAX_SEQUENTIAL_ROUNDS:
+            break
+    return tuple(out)
+
+
 def _check_sequential(cfg: dict, sname: str, st: dict, raw_st) -> None:
     """A study's ``sequential`` block against the rest of the config; sets the study's ``draws`` to the budget.
 
@@ -357,7 +371,7 @@ def _check_sequential(cfg: dict, sname: str, st: dict, raw_st) -> None:
     if block < n0:
         raise ConfigError(f"{where}.block", seq["block"], f"an integer >= verdicts.n0 = {n0} (the first round "
                           "holds the first stage of the KN procedure)")
-    rounds = -(-most // block)
+    rounds = len(round_bounds(block, most, float(seq.get("growth", 1.0))))
     if rounds > MAX_SEQUENTIAL_ROUNDS:
         raise ConfigError(f"{where}.block", seq["block"], f"an integer >= {-(-most // MAX_SEQUENTIAL_ROUNDS)} "
                           f"(max_draws / block = {rounds} rounds; at most {MAX_SEQUENTIAL_ROUNDS})")

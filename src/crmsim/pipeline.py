@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from . import batch, plan, results
+from .config import round_bounds
 
 
 def study_plan(config: dict, study: str) -> pd.DataFrame:
@@ -30,7 +31,8 @@ def study_plan(config: dict, study: str) -> pd.DataFrame:
     table = plan.expand_study(cfg, study)
     seq = cfg["studies"][study].get("sequential")
     if seq:
-        return round_chunks(table, int(seq["block"]), batch.default_run_samples_per_chunk(cfg))
+        bounds = round_bounds(int(seq["block"]), int(seq["max_draws"]), float(seq.get("growth", 1.0)))
+        return round_chunks(table, bounds, batch.default_run_samples_per_chunk(cfg))
     return plan.assign_chunks(table, batch.default_run_samples_per_chunk(cfg))
 
 
@@ -45,13 +47,15 @@ def chunk_round(chunk: str) -> int | None:
     return int(head.removeprefix("round~")) if head.startswith("round~") else None
 
 
-def round_chunks(table: pd.DataFrame, block: int, run_samples_per_chunk: float) -> pd.DataFrame:
-    """A sequential study's run table chunked per round of ``block`` draws: labels ``round~RRR/`` +
-    crmsim.plan.chunk_label, blocks numbered within the round (so no chunk spans two rounds)."""
+def round_chunks(table: pd.DataFrame, bounds, run_samples_per_chunk: float) -> pd.DataFrame:
+    """A sequential study's run table chunked per round (``bounds``: the draw count at the end of each
+    round, crmsim.config.round_bounds): labels ``round~RRR/`` + crmsim.plan.chunk_label, blocks numbered
+    within the round (so no chunk spans two rounds)."""
     parts = []
-    rounds = table["draw"].to_numpy() // int(block)
+    ends = np.asarray(bounds, dtype=np.int64)
+    rounds = np.searchsorted(ends, table["draw"].to_numpy(), side="right")
     for r in sorted(set(rounds.tolist())):
-        lo = r * int(block)
+        lo = int(ends[r - 1]) if r else 0
         sub = table.loc[rounds == r]
         # the round's draws shifted to start at 0 for the block numbers, then put back
         chunked = plan.assign_chunks(sub.assign(draw=sub["draw"] - lo), run_samples_per_chunk)

@@ -43,6 +43,7 @@ from . import stats
 from .table7 import PAPER_TABLE7, TABLE7_SCHEMES
 from . import table7 as _table7
 from .verdicts import VerdictSettings
+from .selection import Looks
 from .fileio import atomic_write, atomic_write_text
 
 # =============================================================================== study roles
@@ -152,16 +153,16 @@ def _concat(frames: list[pd.DataFrame]) -> pd.DataFrame:
 def k_statistics(runs: pd.DataFrame, *, group_by: Sequence[str] = stats.GROUP_KEYS, measures=None,
                  alpha: float = stats.ALPHA, n_resamples: int = stats.MIN_RESAMPLES,
                  seed: int = 0, settings: VerdictSettings | None = None,
-                 max_draws: int | None = None, block: int | None = None) -> dict[str, pd.DataFrame]:
+                 max_draws: int | None = None, looks: Looks | None = None) -> dict[str, pd.DataFrame]:
     """K comparison of one set of runs: Friedman, Wilcoxon-Holm vs best, paired bootstrap, K verdicts.
 
     group_by: the group columns (K is the treatment).  The verdicts (crmsim.verdicts, at
-    ``settings``; ``max_draws`` the study's draw budget, ``block`` its round size if
+    ``settings``; ``max_draws`` the study's draw budget, ``looks`` its rounds if
     sequential) keep the two K claims only (the rate claim is judged on the same-K study).
     """
     group_by = list(group_by)
     verdicts = stats.verdicts(runs, measures, settings=settings, group_by=group_by, max_draws=max_draws,
-                              block=block)
+                              looks=looks)
     verdicts = verdicts[verdicts["claim"] != "rate_above_20dps_hardly_matters"].reset_index(drop=True)
     boot = stats.bootstrap_medians(runs, measures, group_by=group_by, n_resamples=n_resamples, seed=seed)
     boot.insert(0, "treatment", "K")
@@ -176,9 +177,9 @@ def k_statistics(runs: pd.DataFrame, *, group_by: Sequence[str] = stats.GROUP_KE
 def rate_statistics(runs: pd.DataFrame, *, measures=None, alpha: float = stats.ALPHA,
                     n_resamples: int = stats.MIN_RESAMPLES, seed: int = 0,
                     min_rate_dps: float = 20.0, settings: VerdictSettings | None = None,
-                    max_draws: int | None = None, block: int | None = None) -> dict[str, pd.DataFrame]:
+                    max_draws: int | None = None, looks: Looks | None = None) -> dict[str, pd.DataFrame]:
     """Same-K rate study: rate tests (omega_r1 >= min_rate_dps, deg/s), bootstrap over every rate, rate verdicts."""
-    verdicts = stats.verdicts(runs, measures, settings=settings, max_draws=max_draws, block=block)
+    verdicts = stats.verdicts(runs, measures, settings=settings, max_draws=max_draws, looks=looks)
     verdicts = verdicts[verdicts["claim"] == "rate_above_20dps_hardly_matters"].reset_index(drop=True)
     boot = stats.bootstrap_medians(runs, measures, treatment="omega_r1_dps", group_by=stats.RATE_GROUP_KEYS,
                                    n_resamples=n_resamples, seed=seed)
@@ -341,10 +342,10 @@ def analyse_studies(runs: Mapping[str, pd.DataFrame], config: Mapping, *, alpha:
     settings = VerdictSettings.from_config(config)
     opts = {"alpha": settings.alpha, "n_resamples": n_resamples, "seed": seed, "settings": settings}
     budget = config.get("max_draws") or {}
-    blocks = config.get("block") or {}
+    rounds = {s: Looks(**v) for s, v in (config.get("looks") or {}).items()}
     k_boot = None
     if K_STUDY in runs:
-        res = k_statistics(runs[K_STUDY], max_draws=budget.get(K_STUDY), block=blocks.get(K_STUDY), **opts)
+        res = k_statistics(runs[K_STUDY], max_draws=budget.get(K_STUDY), looks=rounds.get(K_STUDY), **opts)
         for name, df in res.items():
             parts[name].append(_tag(df, K_STUDY, "k_fixed_rate"))
         k_boot = res["bootstrap"]
@@ -357,7 +358,7 @@ def analyse_studies(runs: Mapping[str, pd.DataFrame], config: Mapping, *, alpha:
         t2 = select_pairs(runs[PAPER_STUDY], pairs)
         if len(t2):
             res = k_statistics(t2, group_by=("trajectory", "imu_model"), max_draws=budget.get(PAPER_STUDY),
-                               block=blocks.get(PAPER_STUDY), **opts)
+                               looks=rounds.get(PAPER_STUDY), **opts)
             for name, df in res.items():
                 parts[name].append(_tag(df, PAPER_STUDY, "k_paper_pairs"))
         parts["table7"].append(_tag(ballistic_table(runs[PAPER_STUDY]), PAPER_STUDY, "ballistic_table7"))
@@ -368,7 +369,7 @@ def analyse_studies(runs: Mapping[str, pd.DataFrame], config: Mapping, *, alpha:
                                            "table7_models"))
     if RATE_STUDY in runs:
         res = rate_statistics(runs[RATE_STUDY], min_rate_dps=min_rate_dps, max_draws=budget.get(RATE_STUDY),
-                                  block=blocks.get(RATE_STUDY), **opts)
+                                  looks=rounds.get(RATE_STUDY), **opts)
         for name, df in res.items():
             parts[name].append(_tag(df, RATE_STUDY, "rate_fixed_k"))
     out = {name: _concat(parts[name]) for name in STATS_TABLES}
@@ -1470,8 +1471,9 @@ class AnalysisFiles:
                        "max_draws": {s: int((self.config["studies"][s].get("sequential") or {}).get(
                                          "max_draws", self.config["studies"][s]["draws"])) for s in self.studies
                                      if "draws" in self.config["studies"][s]},
-                       "block": {s: int(self.config["studies"][s]["sequential"]["block"]) for s in self.studies
-                                 if self.config["studies"][s].get("sequential")}},
+                       "looks": {s: {"block": int(seq["block"]), "max_draws": int(seq["max_draws"]),
+                                     "growth": float(seq.get("growth", 1.0))}
+                                 for s in self.studies if (seq := self.config["studies"][s].get("sequential"))}},
             "seed": int(self.config["seed"]), "alpha": self.alpha, "n_resamples": self.n_resamples,
             "min_rate_dps": self.min_rate_dps,
         })

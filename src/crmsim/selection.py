@@ -64,6 +64,7 @@ from statsmodels.stats.multitest import multipletests
 from statsmodels.stats.power import TTestPower
 from statsmodels.stats.weightstats import ttost_paired
 
+from .config import round_bounds
 from .errors import ConfigError
 
 __all__ = [
@@ -567,12 +568,14 @@ class Looks:
     """When a study's verdicts are looked at.
 
     ``block`` None: once, at the draws present (a study of fixed size; ``max_draws``, if
-    given, truncates).  Otherwise every ``block`` draws up to ``max_draws`` (a sequential
-    study, crmsim.sequential): the looks are block, 2 block, ... and max_draws itself.
+    given, truncates).  Otherwise after each round of a sequential study (crmsim.sequential):
+    round r holds round(block growth^r) draws, so the looks are block, block (1 + growth),
+    ... and max_draws itself (``growth`` 1: every ``block`` draws; crmsim.config.round_bounds).
     """
 
     max_draws: int | None = None
     block: int | None = None
+    growth: float = 1.0
 
     def __post_init__(self):
         if self.max_draws is not None:
@@ -581,18 +584,26 @@ class Looks:
             _check_int("block", self.block, 2)
             if self.max_draws is None or self.max_draws < self.block:
                 raise ConfigError("max_draws", self.max_draws, f"an integer >= block = {self.block}")
+        g = self.growth
+        if isinstance(g, bool) or not isinstance(g, (int, float, np.floating)) or not 1.0 <= float(g) <= 10.0:
+            raise ConfigError("growth", g, "a number in [1, 10]")
+
+    def bounds(self) -> tuple[int, ...]:
+        """Draw counts at the end of each round: the looks a sequential study may take (last: max_draws)."""
+        if self.block is None:
+            return () if self.max_draws is None else (int(self.max_draws),)
+        return round_bounds(int(self.block), int(self.max_draws), float(self.growth))
 
     @property
     def planned(self) -> int:
         """Number of looks the study may take (the Bonferroni divisor of every look's error rate)."""
-        return 1 if self.block is None else -(-int(self.max_draws) // int(self.block))
+        return 1 if self.block is None else len(self.bounds())
 
     def points(self, n: int) -> tuple[int, ...]:
         """The looks (draw counts) that ``n`` draws present have reached, in order."""
         if self.block is None:
             return (n if self.max_draws is None else min(n, int(self.max_draws)),)
-        pts = list(range(int(self.block), int(self.max_draws), int(self.block))) + [int(self.max_draws)]
-        return tuple(p for p in pts if p <= n)
+        return tuple(p for p in self.bounds() if p <= n)
 
     def final(self, n: int) -> bool:
         """True when ``n`` draws reach the last look (no more draws will come)."""

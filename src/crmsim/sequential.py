@@ -52,6 +52,7 @@ import numpy as np
 import pandas as pd
 
 from .pipeline import chunk_round, read_runs_files, round_id, study_plan
+from .selection import Looks
 
 #: Version tag of the decision file.
 DECISION_FORMAT = "crmsim.sequential.decision/1"
@@ -72,18 +73,31 @@ class Sequential:
     max_draws: int
     measures: tuple[str, ...]
     futility: float = DEFAULT_FUTILITY
+    growth: float = 1.0
+
+    @property
+    def looks(self) -> Looks:
+        """The round boundaries, which are the verdicts' looks (crmsim.selection.Looks)."""
+        return Looks(max_draws=self.max_draws, block=self.block, growth=self.growth)
+
+    def describe(self) -> str:
+        """The rounds in words, e.g. 'rounds of 200 draws' or '4 rounds ending at 200, 600, 1400, 3000 draws'."""
+        if self.growth == 1.0:
+            return f"rounds of {self.block} draws, at most {self.max_draws} per group"
+        b = self.looks.bounds()
+        return f"{len(b)} rounds ending at {', '.join(map(str, b))} draws, at most {self.max_draws} per group"
 
     @property
     def n_rounds(self) -> int:
-        return -(-self.max_draws // self.block)
+        return self.looks.planned
 
     def draws(self, r: int) -> tuple[int, int]:
         """[lo, hi) of round r."""
-        if not 0 <= r < self.n_rounds:
-            raise ValueError(f"round {r}: a sequential study of {self.max_draws} draws in blocks of {self.block} "
-                             f"has rounds 0..{self.n_rounds - 1}")
-        lo = r * self.block
-        return lo, min(lo + self.block, self.max_draws)
+        bounds = self.looks.bounds()
+        if not 0 <= r < len(bounds):
+            raise ValueError(f"round {r}: a sequential study of {self.max_draws} draws in rounds from {self.block} "
+                             f"has rounds 0..{len(bounds) - 1}")
+        return (bounds[r - 1] if r else 0), bounds[r]
 
 
 def settings(cfg: dict, study: str) -> Sequential | None:
@@ -93,7 +107,8 @@ def settings(cfg: dict, study: str) -> Sequential | None:
         return None
     return Sequential(block=int(seq["block"]), max_draws=int(seq["max_draws"]),
                       measures=tuple(seq.get("measures") or ("horizontal_position_final",)),
-                      futility=float(seq.get("futility", DEFAULT_FUTILITY)))
+                      futility=float(seq.get("futility", DEFAULT_FUTILITY)),
+                      growth=float(seq.get("growth", 1.0)))
 
 
 def decision_path(study_dir, r: int) -> Path:
@@ -209,8 +224,7 @@ def judge(cfg: dict, study: str, runs: pd.DataFrame) -> dict[tuple, dict]:
     from .verdicts import VerdictSettings
 
     seq = settings(cfg, study)
-    v = verdicts(runs, list(seq.measures), settings=VerdictSettings.from_config(cfg), max_draws=seq.max_draws,
-                 block=seq.block)
+    v = verdicts(runs, list(seq.measures), settings=VerdictSettings.from_config(cfg), looks=seq.looks)
     groups: dict[tuple, dict] = {}
     for row in v.to_dict("records"):
         if row["claim"] in K_CLAIMS:
@@ -273,7 +287,7 @@ def decide(cfg: dict, study: str, r: int, runs: pd.DataFrame, previous: dict | N
         state = _state(g, r, hi, seq)
         groups.append({**g, "state": state, "round": r, "draws": hi})
     n_open = sum(g["state"] == "open" for g in groups)
-    return {"format": DECISION_FORMAT, "study": study, "round": r, "draws": [lo, hi], "block": seq.block,
+    return {"format": DECISION_FORMAT, "study": study, "round": r, "draws": [lo, hi], "block": seq.block, "growth": seq.growth,
             "max_draws": seq.max_draws, "measures": list(seq.measures), "groups": groups,
             "open_groups": n_open, "next_round": r + 1 if n_open else None}
 

@@ -591,15 +591,15 @@ def _noise_arm_models(runs: pd.DataFrame) -> set:
 
 def verdicts(runs: pd.DataFrame, measures=None, *, settings: VerdictSettings | None = None,
              group_by: Sequence[str] = GROUP_KEYS, rate_K=None, max_draws: int | None = None,
-             block: int | None = None, alpha: float | None = None) -> pd.DataFrame:
+             looks: Looks | None = None, alpha: float | None = None) -> pd.DataFrame:
     """The paper's claims per group and measure: 'yes' | 'no' | 'equivalent' | 'undecided' | 'n/a'.
 
     The decisions are made by :mod:`crmsim.verdicts` (the sequential screening or KN for the two K claims,
     TOST / one-sided t across rates for the rate claim), at ``settings`` (error rate,
     first stage, margin per measure; defaults: alpha 0.05, n0 10, delta 5 % of the best
     level).  ``max_draws``: the study's draw budget (KN at its budget is a final look; by
-    default the draws present, as in a study of fixed size); ``block``: the round size of a
-    sequential study (its looks, crmsim.selection.Looks; None: one look).
+    default the draws present, as in a study of fixed size); ``looks``: the rounds of a
+    sequential study (crmsim.selection.Looks; its max_draws is then the budget; None: one look).
     K claims per (trajectory, omega_r1_dps, imu_model); the rate claim per
     (trajectory, imu_model, K) over omega_r1_dps >= 20 deg/s (rows with
     omega_r1_dps = NaN), with one 'n/a' row per (trajectory, imu_model, measure) that
@@ -607,6 +607,8 @@ def verdicts(runs: pd.DataFrame, measures=None, *, settings: VerdictSettings | N
     the K with the smallest mean; indistinguishable_K: the K whose Wilcoxon-Holm p >=
     alpha against the best, descriptive only).
     """
+    if looks is not None and looks.block is not None:
+        max_draws = int(looks.max_draws)
     settings = settings or VerdictSettings()
     if alpha is not None:
         settings = dataclasses.replace(settings, alpha=alpha)
@@ -632,11 +634,11 @@ def verdicts(runs: pd.DataFrame, measures=None, *, settings: VerdictSettings | N
             if str(b.key.get("imu_model")) in noise_arm:
                 claims = _verdicts.noise_floor(b.table, unit)
             else:
-                claims = _verdicts.k_claims(b.table, m, unit, settings, budget, block)
+                claims = _verdicts.k_claims(b.table, m, unit, settings, budget, looks)
             for claim, res in claims.items():
                 rows.append({**common, **res, "claim": claim, "claim_text": CLAIMS[claim]})
     claim = "rate_above_20dps_hardly_matters"
-    rate_looks = Looks(max_draws=max_draws, block=block) if block is not None else Looks()
+    rate_looks = looks or Looks()
     df = comparison_rows(runs)
     df = df.loc[(df["omega_r1_dps"].astype(float) >= _verdicts.MIN_RATE_DPS).to_numpy()]
     if rate_K is not None:

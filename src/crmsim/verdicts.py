@@ -100,21 +100,21 @@ def na_row(reason: str) -> dict:
 
 
 def k_claims(table: pd.DataFrame, measure: str, unit: str, settings: VerdictSettings,
-             max_draws: int | None = None, block: int | None = None) -> dict[str, dict]:
+             max_draws: int | None = None, looks: selection.Looks | None = None) -> dict[str, dict]:
     """Verdicts of the two K claims on one group's paired table (draws x K, measure values).
 
-    ``max_draws``: the study's draw budget; ``block``: its round size if it is sequential
-    (the looks, :class:`crmsim.selection.Looks`), None for a study of fixed size."""
+    ``max_draws``: the study's draw budget; ``looks``: its rounds if it is sequential
+    (:class:`crmsim.selection.Looks`), None for a study of fixed size (one look)."""
     levels = [float(k) for k in table.columns]
     y = table.to_numpy(dtype=float)
     out = {}
     if len(levels) < 2:
         return {c: na_row(f"only one K tested (K = {_set(levels)})") for c in ("k2_or_k3_best", "k_in_pm1_worse")}
-    first = settings.n0 if settings.procedure == "kn" else (block or 2)
+    looks = looks or selection.Looks()
+    first = settings.n0 if settings.procedure == "kn" else (looks.block or 2)
     if len(y) < max(first, 2):
         return {c: na_row(f"{len(y)} complete draw(s), fewer than the first look ({first} draws)")
                 for c in ("k2_or_k3_best", "k_in_pm1_worse")}
-    looks = selection.Looks(max_draws=max_draws if block is not None else None, block=block)
     sets = {
         "k2_or_k3_best": ([k for k in levels if math.isclose(k, 2.0) or math.isclose(k, 3.0)],
                           "neither K = 2 nor K = 3 tested"),

@@ -145,6 +145,14 @@ $defs:
         properties:
           block: {type: integer, minimum: 2, maximum: 1000000, description: draws per round (round 0 has block draws)}
           max_draws: {type: integer, minimum: 2, maximum: 1000000, description: most draws any group gets}
+          growth:
+            type: number
+            minimum: 1
+            maximum: 10
+            default: 1
+            description: >-
+              round r holds block x growth^r draws (rounded), the last round ending at max_draws: 1 gives rounds of
+              block draws; 2 doubles each round, so a budget far above the first round takes few rounds and few looks
           futility:
             type: number
             minimum: 1
