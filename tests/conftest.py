@@ -1,6 +1,21 @@
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 
-from crmsim import imu, trajectory
+REPO = Path(__file__).resolve().parents[1]
+# One numba cache for the whole session, set before anything imports numba: the kernels this process
+# compiles are the ones every workflow, CLI and SLURM subprocess of the tests then loads (the SLURM test
+# exports it to its jobs, as docs/cluster.md asks a user to). An exported NUMBA_CACHE_DIR is kept.
+os.environ.setdefault("NUMBA_CACHE_DIR", str(REPO / ".numba_cache"))
+
+from crmsim import imu, trajectory  # after NUMBA_CACHE_DIR
+
+SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
+TEST_CONFIG = REPO / "config" / "test.yaml"
 
 
 @pytest.fixture(scope="session")
@@ -12,3 +27,24 @@ def bias_only_spec():
 @pytest.fixture(scope="session")
 def stationary():
     return trajectory.load_trajectory("stationary")
+
+
+@pytest.fixture(scope="session")
+def tiny_study(tmp_path_factory):
+    """config/test.yaml through the whole workflow once (`snakemake --cores 2` in an empty folder), shared
+    by every test that reads a finished run: tests/workflow/ and the SLURM test's local reference.
+    Read-only: a test that runs Snakemake in it again (other than a dry run) takes `tiny_study_copy`."""
+    wd = tmp_path_factory.mktemp("tiny_study")
+    cmd = [SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--directory", str(wd), "--cores", "2",
+           "--configfile", str(TEST_CONFIG)]
+    r = subprocess.run(cmd, cwd=wd, capture_output=True, text=True, stdin=subprocess.DEVNULL, check=False)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    return wd
+
+
+@pytest.fixture
+def tiny_study_copy(tiny_study, tmp_path):
+    """A private copy of the finished tiny study (Snakemake's metadata included, times kept)."""
+    wd = tmp_path / "tiny_study"
+    shutil.copytree(tiny_study, wd, symlinks=True)
+    return wd

@@ -1,17 +1,21 @@
 """The tiny study through profiles/slurm on a real one-node SLURM cluster started on this machine.
 
-    .venv/bin/python tests/slurm/slurm_cluster.py [--shipped-profile] [--keep]
+    .venv/bin/python tests/slurm/slurm_cluster.py [--shipped-profile] [--reference DIR] [--keep]
 
 1. Installs Debian's slurm-wlm and munge with apt-get where their commands are missing (root; the
    packages' services are kept from starting while they install).
 2. Starts munged, slurmctld and slurmd from a temporary folder (SLURM_CONF, its own munge key and socket,
    ports on 127.0.0.1 only, accounting off): one node of exactly the size profiles/slurm states.
 3. Runs config/test.yaml locally (snakemake --cores 2): the reference, and the run that compiles the
-   kernels into the shared NUMBA_CACHE_DIR the SLURM jobs then load.
-4. Runs it again through profiles/slurm (short poll intervals; --shipped-profile: the profile exactly as
-   shipped), failing at once if a job pends on a request no node can hold. Checks that every rule job ran
-   inside a SLURM job that COMPLETED, that the SLURM allocations are the ones profiles/slurm/check_requests.py
-   predicts, and that every file under results/ and reports/ is byte-identical to the local run's.
+   kernels into the shared NUMBA_CACHE_DIR the SLURM jobs then load (an exported NUMBA_CACHE_DIR is
+   used, else one in the temporary folder). --reference DIR: a finished local run of it made elsewhere
+   (the test suite's shared one) is the reference instead.
+4. Runs it again through profiles/slurm with the test's overrides (TEST_OVERRIDES: short polls, the
+   simulate jobs in two groups that run side by side on the node's 2 CPUs; --shipped-profile: the profile
+   exactly as shipped), failing at once if a job pends on a request no node can hold. Checks that every
+   rule job ran inside a SLURM job that COMPLETED, that the SLURM allocations are the ones
+   profiles/slurm/check_requests.py predicts (given the same grouping), and that every file under
+   results/ and reports/ is byte-identical to the local run's.
 5. Dry-runs config/config.yaml through the profile and prints its largest SLURM request, checked
    against the node size and the running cluster (profiles/slurm/check_requests.py).
 The daemons are stopped by PID at the end, on failure and on SIGINT/SIGTERM too; the temporary folder
@@ -284,10 +288,18 @@ def snakemake_cmd(workdir, *args):
             "--configfile", str(TEST_CONFIG)]
 
 
+# The test's command-line overrides of profiles/slurm (not with --shipped-profile). Its jobs take seconds,
+# so the status polls start 2 s apart (the plugin adds 10 s per poll that finds no job done). The 21
+# simulate jobs of the tiny study go in groups of 11 (11 + 10), one per CPU of the 2-CPU node, not 20 + 1,
+# where one SLURM job ran 20 of them one after another while the other CPU idled. check_requests.py gets
+# the same grouping, so the allocations are still checked against its prediction.
+POLLS = ["--slurm-init-seconds-before-status-checks", "2", "--seconds-between-status-checks", "2"]
+GROUPING = ["--group-components", "sims=11"]
+TEST_OVERRIDES = POLLS + GROUPING
+
+
 def run_through_slurm(cluster, workdir, env, shipped, timeout):
-    args = ["--workflow-profile", str(PROFILE)]
-    if not shipped:                                  # short polls: the test's jobs take seconds
-        args += ["--slurm-init-seconds-before-status-checks", "2", "--seconds-between-status-checks", "2"]
+    args = ["--workflow-profile", str(PROFILE)] + ([] if shipped else TEST_OVERRIDES)
     cmd = snakemake_cmd(workdir, *args)
     say("SLURM run: " + " ".join(cmd[:1] + [a.replace(str(REPO) + "/", "") for a in cmd[1:]]))
     log_path = workdir.parent / "slurm_run.log"
@@ -418,8 +430,10 @@ def compare(slurm_dir, local_dir):
 
 # ---- 5. predicted requests ---------------------------------------------------------------------------------
 
-def requests(env, config, json_path):
+def requests(env, config, json_path, overrides=()):
     cmd = [sys.executable, str(PROFILE / "check_requests.py"), "--configfile", str(config), "--json", str(json_path)]
+    if overrides:
+        cmd += ["--", *overrides]
     r = subprocess.run(cmd, env=env, capture_output=True, text=True, stdin=subprocess.DEVNULL)
     for line in r.stdout.splitlines():
         say("  " + line)
@@ -432,6 +446,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--shipped-profile", action="store_true",
                     help="run profiles/slurm exactly as shipped (no command-line overrides; slower polls)")
+    ap.add_argument("--reference", type=Path, help="a finished local run of config/test.yaml (snakemake "
+                    "--cores 2) to compare with, instead of running it here")
     ap.add_argument("--keep", action="store_true", help="keep the temporary folder (printed)")
     ap.add_argument("--timeout", type=float, default=1200, help="seconds for the SLURM run (default 1200)")
     a = ap.parse_args(argv)
@@ -447,14 +463,24 @@ def main(argv=None):
         install()
         cluster.start()
         env = cluster.env()
-        env["NUMBA_CACHE_DIR"] = str(root / "numba_cache")   # the one variable to export (shared path)
+        # the one variable to export (a shared path): the exported one (the test suite's), else our own
+        env["NUMBA_CACHE_DIR"] = os.environ.get("NUMBA_CACHE_DIR") or str(root / "numba_cache")
         env["XDG_CACHE_HOME"] = str(root / "cache")          # Snakemake's and matplotlib's caches, not ~/.cache
-        slurm_dir, local_dir = root / "slurm_run", root / "local_run"
-        slurm_dir.mkdir(), local_dir.mkdir()
-        # the local reference first: it compiles the kernels into the shared cache, which the SLURM jobs
-        # then load (what NUMBA_CACHE_DIR on a shared path is for), so the compile is paid once
-        wall_local = run_local(local_dir, env)
-        predicted = requests(env, TEST_CONFIG, root / "requests_test.json")
+        slurm_dir = root / "slurm_run"
+        slurm_dir.mkdir()
+        if a.reference:
+            local_dir, wall_local = a.reference.resolve(), None
+            if not (local_dir / "reports").is_dir() or not (local_dir / "results").is_dir():
+                raise Failure(f"--reference {local_dir}: no finished run there (results/ and reports/)")
+            say(f"local run: the finished one in {local_dir}")
+        else:
+            # the local reference first: it compiles the kernels into the shared cache, which the SLURM jobs
+            # then load (what NUMBA_CACHE_DIR on a shared path is for), so the compile is paid once
+            local_dir = root / "local_run"
+            local_dir.mkdir()
+            wall_local = run_local(local_dir, env)
+        overrides = [] if a.shipped_profile else GROUPING
+        predicted = requests(env, TEST_CONFIG, root / "requests_test.json", overrides)
         log, wall_slurm = run_through_slurm(cluster, slurm_dir, env, a.shipped_profile, a.timeout)
         actual = check_every_job_went_through_slurm(cluster, log)
         want = sorted((j["cpus"], j["mem_mb"]) for j in predicted["jobs"])
@@ -465,8 +491,9 @@ def main(argv=None):
         say("default study (config/config.yaml), dry run through profiles/slurm:")
         requests(env, REPO / "config" / "config.yaml", root / "requests_default.json")
         ok = True
-        say(f"PASSED: SLURM run {wall_slurm:.0f} s ({'shipped profile' if a.shipped_profile else 'polls 2 s'}), "
-            f"local run {wall_local:.0f} s, total {time.monotonic() - T0:.0f} s")
+        how = "shipped profile" if a.shipped_profile else " ".join(TEST_OVERRIDES)
+        local = "given" if wall_local is None else f"{wall_local:.0f} s"
+        say(f"PASSED: SLURM run {wall_slurm:.0f} s ({how}), local run {local}, total {time.monotonic() - T0:.0f} s")
     except Failure as exc:
         say(f"FAILED: {exc}")
     finally:

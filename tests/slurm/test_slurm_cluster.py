@@ -3,6 +3,7 @@ and on a real SLURM, tests/slurm/slurm_cluster.py (Debian's slurm-wlm and munge 
 missing, a one-node cluster on loopback, the tiny study through the profile compared with a local run).
 That one needs root and takes minutes, so it runs where CRMSIM_SLURM_TEST=1 or CI is set (.ci/run sets
 the first) and fails there if it cannot install or start SLURM; elsewhere it is skipped with that reason.
+Its local reference is the session's finished tiny study (tests/conftest.py: tiny_study), not a run of its own.
 """
 import os
 import subprocess
@@ -46,9 +47,11 @@ def test_profile_requests_fit_the_stated_node_size(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.skipif(not WANTED, reason="real SLURM cluster (root, apt, minutes): CRMSIM_SLURM_TEST=1 runs it")
-def test_tiny_study_through_profiles_slurm_on_a_one_node_cluster(capsys):
-    proc = subprocess.Popen([sys.executable, str(SCRIPT)], stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+def test_tiny_study_through_profiles_slurm_on_a_one_node_cluster(capsys, tiny_study):
+    # the local reference is the session's finished run of the tiny study (tests/conftest.py), compared
+    # file by file as the script's own local run would be; the SLURM jobs load the session's numba cache
+    proc = subprocess.Popen([sys.executable, str(SCRIPT), "--reference", str(tiny_study)], stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     # SIGTERM, not SIGKILL: the script then stops its daemons before it exits
     watchdog = threading.Timer(TIMEOUT_S, proc.terminate)
     watchdog.start()

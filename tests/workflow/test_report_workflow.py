@@ -28,12 +28,10 @@ def smk(workdir, *args, check=True):
     return subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, check=check)
 
 
-@pytest.fixture(scope="module")
-def wd(tmp_path_factory):
-    d = tmp_path_factory.mktemp("wf_report")
-    r = smk(d, "--cores", "2", check=False)
-    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-    return d
+@pytest.fixture
+def wd(tiny_study):
+    """The session's finished run of config/test.yaml, snakemake --cores 2 (tests/conftest.py); read-only."""
+    return tiny_study
 
 
 def _plan():
@@ -111,7 +109,8 @@ def _digests(wd):
     return {str(f.relative_to(wd)): hashlib.sha256(f.read_bytes()).hexdigest() for f in files}
 
 
-def test_rerun_of_the_analysis_is_byte_identical(wd):
+def test_rerun_of_the_analysis_is_byte_identical(tiny_study_copy):
+    wd = tiny_study_copy
     before = _digests(wd)
     r = smk(wd, "--cores", "2", "--forcerun", "stats", "figures", "report")
     assert "rule report" in r.stdout + r.stderr or "report" in r.stdout + r.stderr
@@ -120,7 +119,8 @@ def test_rerun_of_the_analysis_is_byte_identical(wd):
     assert "Nothing to be done" in r.stdout + r.stderr
 
 
-def test_snakemake_report(wd):
+def test_snakemake_report(tiny_study_copy):
+    wd = tiny_study_copy
     out = wd / "reports" / "snakemake-report.html"
     smk(wd, "--report", str(out.relative_to(wd)))
     text = out.read_text(errors="replace")

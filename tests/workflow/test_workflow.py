@@ -35,11 +35,15 @@ def outputs(workdir):
     return out
 
 
-@pytest.fixture(scope="module")
-def reference(tmp_path_factory):
-    wd = tmp_path_factory.mktemp("wf_ref")
-    smk(wd, "--cores", "2")
-    return wd
+#: the files outputs() compares: a run meant only for that comparison builds just these
+DATA_TARGETS = [f"results/{s}/{name}" for s in STUDIES
+                for name in ("plan.parquet", "runs.parquet", "summary.parquet", "timeseries.parquet")]
+
+
+@pytest.fixture
+def reference(tiny_study):
+    """The session's finished run of config/test.yaml, snakemake --cores 2 (tests/conftest.py); read-only."""
+    return tiny_study
 
 
 def _plans():
@@ -69,7 +73,7 @@ def test_outputs_complete_and_readable(reference):
 def test_rerun_is_byte_identical_and_nothing_to_do(reference, tmp_path):
     r = smk(reference, "--cores", "2", "-n")
     assert "Nothing to be done" in r.stdout + r.stderr
-    smk(tmp_path, "--cores", "1")
+    smk(tmp_path, "--cores", "1", *DATA_TARGETS)
     assert outputs(tmp_path) == outputs(reference)
 
 
@@ -97,7 +101,7 @@ def test_interrupted_run_resumes_to_identical_results(reference, tmp_path):
     for f in (tmp_path / "results").rglob("*.parquet"):
         pd.read_parquet(f)
     assert not [f for f in (tmp_path / "results").rglob("*") if f.name.endswith(".tmp")]
-    r = smk(tmp_path, "--cores", "2")
+    r = smk(tmp_path, "--cores", "2", *DATA_TARGETS)
     assert outputs(tmp_path) == outputs(reference)
     # only the missing chunks were redone, plus at most the one job that was in flight when interrupted
     # (its file may be complete, but snakemake had not recorded the job as finished: it reruns it)
