@@ -115,7 +115,9 @@ studies:
     trajectories: [stationary, ballistic]
     duration_s: {stationary: 60}
     imu_models: [table1]
-    draws: 50
+    # fixed size (its K claims group the printed pairs, whose omega_r1 varies with K): the draws a power
+    # calculation on 50 draws asked for to decide the ballistic group (about 1,100)
+    draws: 1000
     schemes:
       - {scheme: sins}
       - {scheme: srm, omega_r1_dps: [60]}
