@@ -51,8 +51,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .config import round_bounds
 from .pipeline import chunk_round, read_runs_files, round_id, study_plan
-from .selection import Looks
 
 #: Version tag of the decision file.
 DECISION_FORMAT = "crmsim.sequential.decision/1"
@@ -76,24 +76,31 @@ class Sequential:
     growth: float = 1.0
 
     @property
-    def looks(self) -> Looks:
-        """The round boundaries, which are the verdicts' looks (crmsim.selection.Looks)."""
+    def looks(self):
+        """The round boundaries as the verdicts' looks (crmsim.selection.Looks; imported here only, so that a
+        simulate job, which reads the rounds but judges nothing, does not load scipy and statsmodels)."""
+        from .selection import Looks
+
         return Looks(max_draws=self.max_draws, block=self.block, growth=self.growth)
+
+    def bounds(self) -> tuple[int, ...]:
+        """Draw counts at the end of each round (crmsim.config.round_bounds)."""
+        return round_bounds(self.block, self.max_draws, self.growth)
 
     def describe(self) -> str:
         """The rounds in words, e.g. 'rounds of 200 draws' or '4 rounds ending at 200, 600, 1400, 3000 draws'."""
         if self.growth == 1.0:
             return f"rounds of {self.block} draws, at most {self.max_draws} per group"
-        b = self.looks.bounds()
+        b = self.bounds()
         return f"{len(b)} rounds ending at {', '.join(map(str, b))} draws, at most {self.max_draws} per group"
 
     @property
     def n_rounds(self) -> int:
-        return self.looks.planned
+        return len(self.bounds())
 
     def draws(self, r: int) -> tuple[int, int]:
         """[lo, hi) of round r."""
-        bounds = self.looks.bounds()
+        bounds = self.bounds()
         if not 0 <= r < len(bounds):
             raise ValueError(f"round {r}: a sequential study of {self.max_draws} draws in rounds from {self.block} "
                              f"has rounds 0..{len(bounds) - 1}")
