@@ -17,8 +17,8 @@ import yaml
 REPO = Path(__file__).resolve().parents[2]
 SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
 STUDY = "k_sweep"
-#: Stationary, 2 s at 200 Hz; n0 = 5, blocks of 10 draws up to 30.  With this seed the K group
-#: (30 deg/s, bias_only) and both bias_only rate groups decide after round 0, the other groups run on.
+#: Stationary, 2 s at 200 Hz; blocks of 10 draws up to 30, no futility stop (so the open groups run to the
+#: budget).  With this seed some groups decide after round 0 and the others run on.
 CONFIG = {
     "seed": 3, "rate_hz": 200, "error_rate_hz": 20, "timeseries_rate_hz": 5,
     "imu_models": {"bias_only": {"spec": "bias_only", "distribution": "normal"},
@@ -26,7 +26,8 @@ CONFIG = {
     "verdicts": {"n0": 5},
     "report": {"name": "sequential_test", "title": "sequential workflow test"},
     "studies": {STUDY: {"trajectories": ["stationary"], "duration_s": {"stationary": 2},
-                        "imu_models": ["bias_only", "table1"], "sequential": {"block": 10, "max_draws": 30},
+                        "imu_models": ["bias_only", "table1"], "sequential": {"block": 10, "max_draws": 30,
+                                                                                  "futility": 1000},
                         "schemes": [{"scheme": "sins"}, {"scheme": "crm", "omega_r1_dps": [30, 60], "k": [1, 3]}]}},
 }
 TARGETS = [f"results/{STUDY}/{f}.parquet" for f in ("plan", "runs", "summary", "timeseries")] + \
@@ -79,6 +80,7 @@ def _full_plan():
 def test_rounds_add_draws_to_exactly_the_open_groups(reference):
     from crmsim import stats
     from crmsim.verdicts import VerdictSettings
+    from crmsim.selection import Looks
 
     decisions = _decisions(reference)
     assert [d["round"] for d in decisions] == list(range(len(decisions)))
@@ -105,7 +107,8 @@ def test_rounds_add_draws_to_exactly_the_open_groups(reference):
         assert want and sorted(got.run_id) == sorted(want), r                       # exactly the open groups
         # and the open groups are exactly those whose verdict was still undecided after the round before
         so_far = pd.concat([_round_runs(reference, q) for q in range(r)], ignore_index=True)
-        v = stats.verdicts(so_far, ["horizontal_position_final"], settings=settings, max_draws=30)
+        v = stats.verdicts(so_far, ["horizontal_position_final"], settings=settings,
+                           looks=Looks(max_draws=30, block=10))           # the rounds' looks: alpha / 3 each
         undecided = v[v.verdict == "undecided"]
         still_k = {(t, w, m) for t, w, m, c in zip(undecided.trajectory, undecided.omega_r1_dps,
                                                     undecided.imu_model, undecided.claim)

@@ -172,7 +172,10 @@ def test_lint_snakefmt_and_slurm_profile_parse():
 def test_default_config_plans_the_expected_jobs(tmp_path):
     from crmsim import config, pipeline
     cfg = config.load_config(REPO / "config" / "config.yaml")
-    n_chunks = sum(len(pipeline.study_plan(cfg, s).chunk.unique()) for s in cfg["studies"])
+    # a sequential study's later rounds wait for the checkpoint: a dry run lists the chunks of round 0
+    chunks = [c for s in cfg["studies"] for c in pipeline.study_plan(cfg, s).chunk.unique()]
+    n_chunks = sum(pipeline.chunk_round(c) in (None, 0) for c in chunks)
+    assert any(pipeline.chunk_round(c) == 0 for c in chunks)
     # an empty working directory: results a user already has in the checkout must not change the plan
     r = subprocess.run([SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--directory", str(tmp_path), "-n",
                         "--configfile", str(REPO / "config" / "config.yaml")], cwd=tmp_path, capture_output=True,
