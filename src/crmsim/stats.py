@@ -36,6 +36,7 @@ next to every verdict for that reason.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import zlib
@@ -279,6 +280,25 @@ def comparison_rows(runs: pd.DataFrame) -> pd.DataFrame:
     return runs.loc[scheme.to_numpy() != "sins"]
 
 
+#: Paired blocks already split, while :func:`reuse_blocks` is active: (id of the runs table, measure,
+#: treatment, group columns) -> (the table itself, kept alive so that its id stays its own; the blocks).
+_BLOCKS: dict | None = None
+
+
+@contextlib.contextmanager
+def reuse_blocks():
+    """Within the block, :func:`paired_blocks` of the same runs table, measure, treatment and groups is split
+    once: the verdicts, Friedman, Wilcoxon and bootstrap tables of one comparison share the pivots.  The
+    tables must not be changed inside the block (they are not, by anything here)."""
+    global _BLOCKS
+    outer = _BLOCKS
+    _BLOCKS = {} if outer is None else outer
+    try:
+        yield
+    finally:
+        _BLOCKS = outer
+
+
 def paired_blocks(runs: pd.DataFrame, measure: str, *, treatment: str = "K",
                   group_by: Sequence[str] = GROUP_KEYS) -> list[PairedBlock]:
     """Split the runs (SINS excluded) into paired blocks per group, one column per treatment level.
@@ -286,6 +306,16 @@ def paired_blocks(runs: pd.DataFrame, measure: str, *, treatment: str = "K",
     Raises ValueError when a (group, level, draw) occurs twice (e.g. two studies
     mixed: filter by study or add 'study' to group_by).
     """
+    if _BLOCKS is not None:
+        key = (id(runs), measure, treatment, tuple(group_by))
+        hit = _BLOCKS.get(key)
+        if hit is None or hit[0] is not runs:
+            hit = _BLOCKS[key] = (runs, _split_blocks(runs, measure, treatment, group_by))
+        return hit[1]
+    return _split_blocks(runs, measure, treatment, group_by)
+
+
+def _split_blocks(runs: pd.DataFrame, measure: str, treatment: str, group_by: Sequence[str]) -> list[PairedBlock]:
     group_by = list(group_by)
     df = comparison_rows(runs)
     frame = pd.DataFrame({c: _plain(df[c]) for c in group_by})
