@@ -65,7 +65,7 @@ report:
 #                              Names M_constants / M_noise must not be taken by another model.
 #   sequential: {block: B, max_draws: N, growth: G, futility: F, measures: [...]}
 #                              draws in rounds (round r holds B G^r draws; G = 1 by default), each round only for
-#                              the groups whose verdict is still undecided, up to N; from the second round on a
+#                              the groups whose verdict is still undecided, up to N; after any round, a
 #                              group whose power calculation asks for more than F N draws (F = 2) stops. Every
 #                              test is then at alpha / (number of rounds). See docs/statistics.md.
 

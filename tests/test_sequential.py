@@ -226,16 +226,15 @@ def test_a_clear_winner_closes_after_round_0_and_a_near_tie_runs_to_the_budget(c
 
 def test_a_group_that_would_need_far_more_than_the_budget_stops_as_futile(cfg, full):
     """The near tie needs thousands of draws (sd 0.7 of the differences against a 5 % margin of 0.05):
-    with the default futility (2 x the 30-draw budget) it stops after round 1, undecided, stating them;
+    with the default futility (2 x the 30-draw budget) it stops after round 0, undecided, stating them;
     the clear group is unaffected."""
     cfg2 = config.validate_config(_cfg(sequential={"block": 10, "max_draws": 30}))
     assert cfg2["studies"]["s"]["sequential"]["futility"] == sequential.DEFAULT_FUTILITY == 2
     decisions, scheduled = _run_rounds(cfg2, full)
-    assert [d["round"] for d in decisions] == [0, 1] and decisions[-1]["next_round"] is None
-    (tie,) = _state(decisions[0], "K", "tie")
-    assert tie["state"] == "open"                                  # round 0 never stops a group as futile
+    assert [d["round"] for d in decisions] == [0] and decisions[-1]["next_round"] is None
+    assert len(scheduled) == 1                                     # no round 1: nothing was left open
     (tie,) = _state(decisions[-1], "K", "tie")
-    assert tie["state"] == "futile" and tie["draws"] == 20 and tie["draws_needed"] > 2 * 30
+    assert tie["state"] == "futile" and tie["draws"] == 10 and tie["draws_needed"] > 2 * 30
     assert tie["verdicts"]["horizontal_position_final"]["k2_or_k3_best"] == "undecided"
     (clear,) = _state(decisions[-1], "K", "clear")
     assert clear["state"] == "decided" and clear["draws"] == 10

@@ -12,7 +12,7 @@ budget N as ``max_draws``, so an open KN procedure reports 'undecided') say whic
   sequential measures is 'undecided' and the round did not reach N;
 * a group that closed stays closed ('decided': no verdict undecided, 'n/a'
   included, which more draws would not change; 'budget': undecided at N draws;
-  'futile': from the second round on, undecided and the power calculation of its
+  'futile': after any round, undecided and the power calculation of its
   verdicts asks for more than ``futility`` x N draws (default 2), so that the budget
   is spent where it can settle something; the report states the draws it would need).
   KN's answers are final once it stops; the rate claim's fixed-sample tests are
@@ -262,7 +262,7 @@ def _state(g: dict, r: int, hi: int, seq: Sequential) -> str:
     if hi >= seq.max_draws:
         return "budget"
     need = g.get("draws_needed")
-    if r >= 1 and (need is None or need > seq.futility * seq.max_draws):
+    if need is None or need > seq.futility * seq.max_draws:
         return "futile"
     return "open"
 

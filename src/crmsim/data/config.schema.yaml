@@ -159,7 +159,7 @@ $defs:
             maximum: 1000
             default: 2
             description: >-
-              from the second round on, an undecided group stops (state futile) when the draws its power calculation
+              after any round, an undecided group stops (state futile) when the draws its power calculation
               asks for exceed futility x max_draws
           measures:
             description: the measures whose verdicts decide whether a group needs more draws
