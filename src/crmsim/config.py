@@ -333,6 +333,10 @@ def _check_sub_rate(field, value, rate_hz, name=None):
 
 # --------------------------------------------------------------------------- sequential studies
 
+#: Rates (deg/s) from which the rate claim ("above 20 deg/s the rate hardly matters") is judged: the verdicts
+#: read it, and so do a sequential study's round plans (which rates of an open rate group run again).
+MIN_RATE_DPS = 20.0
+
 #: Most rounds of a sequential study: each round is one checkpoint of the workflow (and one more look at the
 #: DAG), so a budget of many tiny blocks is refused rather than left to crawl.
 MAX_SEQUENTIAL_ROUNDS = 1000

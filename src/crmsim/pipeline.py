@@ -20,14 +20,17 @@ from . import batch, plan, results
 from .config import round_bounds
 
 
-def study_plan(config: dict, study: str) -> pd.DataFrame:
+def study_plan(config: dict, study: str, upto: int | None = None) -> pd.DataFrame:
     """The chunked run table of one study (deterministic; also used at DAG-building time).
 
-    Of a sequential study: every run it may do, up to its budget, chunked per round (:func:`round_chunks`).
+    Of a sequential study: every run it may do, up to its budget, chunked per round (:func:`round_chunks`);
+    ``upto``: only its first ``upto`` draws (the rounds run so far), with the same ids and chunk labels.
     """
     from .config import validate_config
 
     cfg = validate_config(config)
+    if upto is not None:
+        cfg = {**cfg, "studies": {**cfg["studies"], study: {**cfg["studies"][study], "draws": int(upto)}}}
     table = plan.expand_study(cfg, study)
     seq = cfg["studies"][study].get("sequential")
     if seq:

@@ -18,7 +18,7 @@ budget N as ``max_draws``, so an open KN procedure reports 'undecided') say whic
   KN's answers are final once it stops; the rate claim's fixed-sample tests are
   not looked at again after they answered;
 * round r + 1 runs a plan row iff its K group or its rate group (rates >= 20 deg/s,
-  crmsim.verdicts.MIN_RATE_DPS) is open: every K of an open K group and every rate
+  crmsim.config.MIN_RATE_DPS) is open: every K of an open K group and every rate
   of an open rate group, so the draws of each open group stay paired.  SINS rows
   belong to no group and run in round 0 only.
 
@@ -51,7 +51,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .config import round_bounds
+from .config import MIN_RATE_DPS, round_bounds
 from .pipeline import chunk_round, read_runs_files, round_id, study_plan
 
 #: Version tag of the decision file.
@@ -124,11 +124,11 @@ def decision_path(study_dir, r: int) -> Path:
 
 # --------------------------------------------------------------------------- plans
 
-def full_plan(cfg: dict, study: str) -> pd.DataFrame:
-    """Every run a sequential study may do (draws 0..max_draws-1), chunked per round."""
+def full_plan(cfg: dict, study: str, upto: int | None = None) -> pd.DataFrame:
+    """Every run a sequential study may do (draws 0..max_draws-1; with ``upto``, 0..upto-1), chunked per round."""
     if settings(cfg, study) is None:
         raise ValueError(f"{study}: not a sequential study")
-    return study_plan(cfg, study)
+    return study_plan(cfg, study, upto)
 
 
 def _open_keys(decision: dict) -> tuple[set, set]:
@@ -147,21 +147,16 @@ def scheduled(rows: pd.DataFrame, decision: dict | None) -> pd.DataFrame:
     """The rows a decision keeps for the next round (all of them without a decision: round 0)."""
     if decision is None:
         return rows
-    from .verdicts import MIN_RATE_DPS
-
     k_open, rate_open = _open_keys(decision)
     traj = rows["trajectory"].astype(str).to_numpy()
     model = rows["imu_model"].astype(str).to_numpy()
     w = rows["omega_r1_dps"].astype(float).to_numpy()
     K = rows["K"].astype(float).to_numpy()
     compared = rows["scheme"].astype(str).to_numpy() != "sins"
-    keep = np.zeros(len(rows), dtype=bool)
-    for i in range(len(rows)):
-        if not compared[i]:
-            continue
-        keep[i] = (traj[i], float(w[i]), model[i]) in k_open or \
-            (w[i] >= MIN_RATE_DPS and (traj[i], model[i], float(K[i])) in rate_open)
-    return rows.loc[keep]
+    none = np.zeros(len(rows), dtype=bool)
+    in_k = pd.MultiIndex.from_arrays([traj, w, model]).isin(list(k_open)) if k_open else none
+    in_rate = pd.MultiIndex.from_arrays([traj, model, K]).isin(list(rate_open)) if rate_open else none
+    return rows.loc[compared & (in_k | ((w >= MIN_RATE_DPS) & in_rate))]
 
 
 def round_plan(plan_df: pd.DataFrame, seq: Sequential, r: int, previous: dict | None) -> pd.DataFrame:
@@ -377,6 +372,8 @@ def write_study_plan(config: dict, study: str, out, decisions) -> pd.DataFrame:
     paths = [decisions] if isinstance(decisions, (str, Path)) else list(decisions)
     if not paths:
         raise ValueError(f"{study}: a sequential study's plan needs the decision files of its rounds")
-    done = plan_of_rounds(full_plan(cfg, study), settings(cfg, study), [read_decision(p) for p in paths])
+    decided = [read_decision(p) for p in paths]
+    upto = max(int(d["draws"][1]) for d in decided)             # the rounds run end there
+    done = plan_of_rounds(full_plan(cfg, study, upto), settings(cfg, study), decided)
     write_plan(done, out)
     return done

@@ -37,6 +37,7 @@ import pandas as pd
 from scipy import stats as sps
 
 from . import selection
+from .config import MIN_RATE_DPS
 
 #: The claims, as worded in the verdict tables.
 CLAIMS = {
@@ -44,8 +45,6 @@ CLAIMS = {
     "k_in_pm1_worse": "K in [-1, 1] worse",
     "rate_above_20dps_hardly_matters": "above 20 deg/s the rate hardly matters at fixed K",
 }
-#: Rates (deg/s) from which the rate claim is judged.
-MIN_RATE_DPS = 20.0
 DEFAULT_ALPHA = 0.05
 #: First-stage draws of the KN procedure (its pairwise variances come from these).
 DEFAULT_N0 = 10
