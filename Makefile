@@ -6,6 +6,13 @@ BIN    := $(VENV)/bin
 
 .PHONY: study demo test bench clean-venv
 
+# A study needs the package and the PDF report; the tests also need the test tools (the [test] extra).
+$(VENV)/.installed-study: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -e ".[report]"
+	touch $@
+
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
@@ -13,11 +20,11 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 # The default study (config/config.yaml) end to end: results/ and reports/ (profiles/default: 2 cores).
-study: $(VENV)/.installed
+study: $(VENV)/.installed-study
 	$(BIN)/snakemake --cores 2
 
 # A quick look: SRM vs CRM on the ballistic flight, one run each.
-demo: $(VENV)/.installed
+demo: $(VENV)/.installed-study
 	$(BIN)/crmsim simulate --trajectory ballistic --scheme srm --omega-r1 60 --imu paper_table1
 	$(BIN)/crmsim simulate --trajectory ballistic --scheme crm --omega-r1 60 --k 2 --imu paper_table1
 
