@@ -94,15 +94,13 @@ def read_runs_files(files) -> pd.DataFrame:
 
 
 def warm_kernels(out):
-    """Compile (or load from the numba cache) every kernel once, then touch ``out``."""
-    from . import imu, platform, run, trajectory
+    """Compile (or load from the numba cache) every kernel a chunk job runs once, then touch ``out``: the
+    truth of both trajectory kinds and the batch (lane) navigation.  The single-run kernels of
+    ``crmsim simulate`` are not among them; they compile on their first use."""
+    from . import platform, run, trajectory
 
-    spec = imu.load_imu_spec("paper_table1")
-    d = imu.draw_imu(spec, 0, 0)
     for name in ("stationary", "ballistic"):
-        t = run.build_truth(trajectory.load_trajectory(name), platform.make_scheme("crm", 60, k=2), 1000.0, 0.02)
-        run.navigate_draw(t, d, timeseries_rate_hz=10.0)
-        run.measured_increments(t, d)
+        run.build_truth(trajectory.load_trajectory(name), platform.make_scheme("crm", 60, k=2), 1000.0, 0.02)
     cfg = {"seed": 0, "imu_models": {"m": {"spec": "paper_table1"}},
            "studies": {"w": {"trajectories": ["stationary"], "duration_s": {"stationary": 0.02}, "imu_models": ["m"],
                              "draws": 2, "schemes": [{"scheme": "crm", "omega_r1_dps": [60], "k": [2]}]}}}
