@@ -264,18 +264,6 @@ def test_figures_render_without_warnings(built):
         assert png.endswith(".png") and pdf.endswith(".pdf")
 
 
-def test_figures_drawn_in_two_processes_are_the_same_files(built, studies, tables, tmp_path):
-    """The workflow draws the figures in forked workers; each file equals the one drawn in plan order."""
-    plan = built["plan"][:3]
-    ts = synthetic_timeseries(studies["paper_schemes"])
-    done = report.write_figures(plan, tmp_path, studies, timeseries=ts, bootstrap=tables["bootstrap"],
-                                theory=tables["theory_vs_simulation"], seed=CONFIG["seed"], processes=2)
-    assert [f["stem"] for f in done] == [f["stem"] for f in plan]
-    for f in done:
-        for path in f["files"]:
-            assert Path(path).read_bytes() == (built["dir"] / "figures" / Path(path).name).read_bytes(), path
-
-
 def test_captions_state_the_numbers(built, tables):
     html = built["html"]
     b = tables["bootstrap"]

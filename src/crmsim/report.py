@@ -488,54 +488,30 @@ def make_figure(spec: Mapping, runs: Mapping[str, pd.DataFrame], *, timeseries: 
     raise ValueError(f"make_figure: unknown kind {kind!r}")
 
 
-#: What the forked figure workers of :func:`write_figures` read (plan, outdir, runs, data): set only while
-#: the pool runs, so the workers inherit the tables instead of receiving pickled copies.
-_FIGURE_JOB: tuple | None = None
-
-
-def _figure(spec: Mapping, outdir, runs, data: dict) -> dict:
-    import time
-
-    from . import plots
-
-    t0 = time.perf_counter()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        fig = make_figure(spec, runs, **data)
-        files = plots.save_figure(fig, Path(outdir) / spec["stem"])
-        plots.close(fig)
-    return {"stem": spec["stem"], "files": [str(f) for f in files], "seconds": time.perf_counter() - t0,
-            "warnings": [f"{w.category.__name__}: {w.message}" for w in caught]}
-
-
-def _figure_worker(i: int) -> dict:
-    plan, outdir, runs, data = _FIGURE_JOB
-    return _figure(plan[i], outdir, runs, data)
-
-
-def write_figures(plan: Sequence[Mapping], outdir, runs: Mapping[str, pd.DataFrame], *, processes: int = 1,
-                  **data) -> list[dict]:
+def write_figures(plan: Sequence[Mapping], outdir, runs: Mapping[str, pd.DataFrame], **data) -> list[dict]:
     """Build and save every planned figure as ``<outdir>/<stem>.png`` and ``.pdf`` (crmsim.plots.save_figure).
 
     data: keyword arguments of :func:`make_figure` (timeseries, bootstrap, theory,
     n_resamples, seed).  Warnings raised while a figure is built or saved are
-    recorded, not shown.  Returns one dict per figure, in plan order: stem, files, seconds
-    (s of CPU-bound work, for the log only), warnings (list of 'Category: message').
-    ``processes`` > 1 draws the figures in that many forked processes (each figure is
-    independent and seeded by its own spec, so the files are the same as drawn one by one).
+    recorded, not shown.  Returns one dict per figure: stem, files, seconds (s of
+    CPU-bound work, for the log only), warnings (list of 'Category: message').
     """
-    global _FIGURE_JOB
-    import multiprocessing
+    import time
 
-    plan = list(plan)
-    if processes > 1 and len(plan) > 1 and "fork" in multiprocessing.get_all_start_methods():
-        _FIGURE_JOB = (plan, outdir, runs, data)
-        try:
-            with multiprocessing.get_context("fork").Pool(min(processes, len(plan))) as pool:
-                return pool.map(_figure_worker, range(len(plan)), chunksize=1)
-        finally:
-            _FIGURE_JOB = None
-    return [_figure(spec, outdir, runs, data) for spec in plan]
+    from . import plots
+
+    out = []
+    for spec in plan:
+        t0 = time.perf_counter()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            fig = make_figure(spec, runs, **data)
+            files = plots.save_figure(fig, Path(outdir) / spec["stem"])
+            plots.close(fig)
+        out.append({"stem": spec["stem"], "files": [str(f) for f in files],
+                    "seconds": time.perf_counter() - t0,
+                    "warnings": [f"{w.category.__name__}: {w.message}" for w in caught]})
+    return out
 
 
 def _bootstrap_rows(bootstrap: pd.DataFrame, study: str, treatment: str) -> pd.DataFrame:

@@ -42,9 +42,7 @@ def test_profile_requests_fit_the_stated_node_size(tmp_path):
     sizes = sorted(j["rule_jobs"] for j in groups)
     assert sizes[-1] == prof["group-components"]["sims"] and sum(sizes) > sizes[-1]   # the tiny study: 20 + 1
     assert all(j["cpus"] == 1 for j in groups)      # one simulate job at a time (group_slots)
-    assert all(f"--cpus-per-task={j['cpus']}" in j["sbatch"] and "--mem" in j["sbatch"] for j in jobs)
-    # the figures draw in as many processes as their job has CPUs (2 on the stated node); the rest ask for 1
-    assert {j["name"]: j["cpus"] for j in jobs if j["cpus"] > 1} == {"rule figures": 2}
+    assert all("--cpus-per-task=1" in j["sbatch"] and "--mem" in j["sbatch"] for j in jobs)
 
 
 @pytest.mark.slow

@@ -75,7 +75,6 @@ rule figures:
         "logs/benchmarks/figures.tsv"
     conda:
         "../envs/crmsim.yaml"
-    threads: 2
     resources:
         mem_mb=4000,
     params:
