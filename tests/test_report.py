@@ -6,8 +6,6 @@ import json
 import re
 import warnings
 
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 import pytest
