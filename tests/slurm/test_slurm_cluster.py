@@ -47,10 +47,11 @@ def test_profile_requests_fit_the_stated_node_size(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.skipif(not WANTED, reason="real SLURM cluster (root, apt, minutes): CRMSIM_SLURM_TEST=1 runs it")
-def test_tiny_study_through_profiles_slurm_on_a_one_node_cluster(capsys, tiny_study):
-    # the local reference is the session's finished run of the tiny study (tests/conftest.py), compared
-    # file by file as the script's own local run would be; the SLURM jobs load the session's numba cache
-    proc = subprocess.Popen([sys.executable, str(SCRIPT), "--reference", str(tiny_study)], stdin=subprocess.DEVNULL,
+def test_tiny_study_through_profiles_slurm_on_a_one_node_cluster(capsys):
+    # the script's own local run is the reference, made in the same environment as the SLURM run: with the
+    # session's finished run as reference (tests/conftest.py) the figure PDFs of the two differed in CI
+    # (the PNGs did not), so the comparison would have tested the environments, not the cluster
+    proc = subprocess.Popen([sys.executable, str(SCRIPT)], stdin=subprocess.DEVNULL,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     # SIGTERM, not SIGKILL: the script then stops its daemons before it exits
     watchdog = threading.Timer(TIMEOUT_S, proc.terminate)
