@@ -109,8 +109,7 @@ def k_claims(table: pd.DataFrame, measure: str, unit: str, settings: VerdictSett
     out = {}
     if len(levels) < 2:
         return {c: na_row(f"only one K tested (K = {_set(levels)})") for c in ("k2_or_k3_best", "k_in_pm1_worse")}
-    looks = looks or selection.Looks()
-    first = settings.n0 if settings.procedure == "kn" else (looks.block or 2)
+    first = settings.n0 if settings.procedure == "kn" else ((looks.block if looks else None) or 2)
     if len(y) < max(first, 2):
         return {c: na_row(f"{len(y)} complete draw(s), fewer than the first look ({first} draws)")
                 for c in ("k2_or_k3_best", "k_in_pm1_worse")}
