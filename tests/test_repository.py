@@ -20,7 +20,7 @@ names must be inside the clone.  The rules, each with the false positives it mus
 4. No citation of the project documents that are not shipped: the design and conventions notes (by
    their capitalised names), a numbered section of the errata (a section sign or the word section
    after that word), or the task brief.  The corrections live in docs/corrections.md; the functions
-   ``errata_*`` of crmsim.theory keep their names.
+   ``errata_*`` of tests/errata_oracles.py keep their names.
 5. A tracked symbolic link points inside the repository.
 
 A line that holds such a path on purpose, as data (a test feeding a hostile path to the code), says so
@@ -168,7 +168,7 @@ def tree(entries):
     ("docs/extending.md", "the notes in " + ".." + "/shared/"),
     ("tests/test_x.py", "data = " + ".." + "/shared/x.csv"),
     (DOC, "one level up: " + ".." + "/.." + " and " + ".." + "/" + "README" + ".md."),
-    ("src/crmsim/theory.py", "the notes (``/" + "work/shared/paper/x.txt``)"),
+    ("src/crmsim/theory/model.py", "the notes (``/" + "work/shared/paper/x.txt``)"),
     (DOC, "run it in /" + "tmp/crmsim"),
     (DOC, "cache in /" + "home/me/.numba"),
     (DOC, "C:\\" + "Users\\me\\crmsim"),
@@ -195,7 +195,7 @@ def test_each_rule_fires_on_a_bad_line(tree, path, line):
     (DOC, "[the README](../README.md) and [a section](physics.md#2-frames) and [top](#top)"),
     (DOC, "[mail](mailto:someone@example.org) and [web](https://snakemake.github.io)"),
     ("README.md", "runs/.../block~B.parquet, src/crmsim/data/imu, m/s and docs/corrections.md §8"),
-    ("src/crmsim/theory.py", "def errata_table7(omega_r1, K): the errata_ transcriptions of docs/corrections.md §7"),
+    ("tests/errata_oracles.py", "def errata_table7(omega_r1, K): the errata_ transcriptions of docs/corrections.md §7"),
     ("pyproject.toml", 'readme = "README.md"'),
     ("tests/test_hostile.py", '("study-name-path", {"' + ".." + '/x": {}})'),
     ("tests/test_hostile.py", '["batch", "--out", "/' + 'tmp/x"],  # ' + "repository-check: " + "allow"),

@@ -27,6 +27,7 @@ from scipy.linalg import logm
 from crmsim import theory, theory_cli, units
 from crmsim.errors import ConfigError
 from crmsim.imu import ImuSpec, TriadSpec, load_imu_spec, skew_installation
+import errata_oracles
 
 G = 9.80665
 F_N = np.array([0.0, 0.0, G])
@@ -169,7 +170,7 @@ def test_matrix_constants_against_quadrature(K):
     period = period_of(w1, K)
     ref = quadrature_matrix_constants(w1, K * w1, period)
     mach = theory.matrix_constants(w1, K)
-    errata = theory.errata_matrix_constants(w1, K)
+    errata = errata_oracles.errata_matrix_constants(w1, K)
     for r, m, e in zip(ref, mach, errata):
         assert close(m, r, 1e-8, scale=1.0)
         assert close(e, r, 1e-8, scale=1.0)
@@ -200,9 +201,9 @@ def test_bias_closed_forms_against_quadrature(case):
     assert close(theory.velocity_slope(w1, K, gyro_bias=eps), A_q, 1e-7)
     assert close(theory.position_slope(w1, K, gyro_bias=eps, accel_bias=nab), B_q, 1e-7)
     # errata transcriptions against the same quadrature
-    assert close(theory.errata_mean_phi_bias(w1, K, eps), mean_phi_q, 1e-8)
-    assert close(theory.errata_velocity_slope_bias(w1, K, eps), A_q, 1e-7)
-    assert close(theory.errata_position_slope_bias(w1, K, eps, nab), B_q, 1e-7)
+    assert close(errata_oracles.errata_mean_phi_bias(w1, K, eps), mean_phi_q, 1e-8)
+    assert close(errata_oracles.errata_velocity_slope_bias(w1, K, eps), A_q, 1e-7)
+    assert close(errata_oracles.errata_position_slope_bias(w1, K, eps, nab), B_q, 1e-7)
     # phi(nT) = 0 for generic K (no secular attitude term)
     assert np.abs(q["phi"]).max() < 1e-8 * np.abs(mean_phi_q).max()
 
@@ -215,7 +216,7 @@ def test_mean_velocity_of_accel_bias_eq34(K):
     q = quadrature(w1, K * w1, t, accel_bias=nab)
     mean_dv = q["dp"][-1] / t[-1]
     assert close(theory.mean_velocity_accel_bias(w1, K, nab), mean_dv, 1e-8)
-    assert close(theory.errata_mean_velocity_accel_bias(w1, K, nab), mean_dv, 1e-8)
+    assert close(errata_oracles.errata_mean_velocity_accel_bias(w1, K, nab), mean_dv, 1e-8)
 
 
 @pytest.mark.parametrize("case", [0, 3, 5])
@@ -291,12 +292,12 @@ def test_special_schemes_against_quadrature(K):
     assert close(pred.mean_phi_over(t[-1]), q["phi_int"][-1] / t[-1], 1e-8)
     assert pred.growth_orders() == {"phi": 1, "dv": 2, "dp": 3}
     if K in (0.0, 1.0):
-        e = theory.errata_scheme_closed_form(w1, K, eps, nab, t[-1])
+        e = errata_oracles.errata_scheme_closed_form(w1, K, eps, nab, t[-1])
         for key in ("phi", "dv", "dp"):
             assert close(e[key], q[key][-1], 1e-7)
         assert close(e["mean_phi"], q["phi_int"][-1] / t[-1], 1e-8)
     else:
-        assert close(theory.errata_mean_phi_bias(w1, K, eps, t[-1]), q["phi_int"][-1] / t[-1], 1e-8)
+        assert close(errata_oracles.errata_mean_phi_bias(w1, K, eps, t[-1]), q["phi_int"][-1] / t[-1], 1e-8)
 
 
 def test_srm_roll_axis_growth_orders():
@@ -318,7 +319,7 @@ def test_errata_table7_reproduced_by_machinery(K):
     K = float(Fraction(K))
     w1 = W60
     eps, nab = np.array([1.3, -0.8, 0.55]), np.array([0.2, 0.9, -1.4])
-    row = theory.errata_table7(w1, K, eps, nab)
+    row = errata_oracles.errata_table7(w1, K, eps, nab)
     pred = theory.predict(w1, K, gyro_bias=eps, accel_bias=nab)
     assert close(pred.mean_phi, row["mean_phi"], 1e-12)
     assert close(pred.velocity_slope, row["A"], 1e-12)
@@ -364,11 +365,12 @@ def test_gyro_scale_factor_secular_rate(K):
     assert res < 1e-8 * np.abs(q["phi"]).max()
     mean_rate_q = -rate_q[0]  # phi_dot = -mean of C dS omega
     assert close(theory.gyro_scale_factor_drift_rate(w1, K, ds), mean_rate_q, 1e-8)
-    assert close(theory.errata_gyro_sf_mean_rate(w1, K, ds), mean_rate_q, 1e-8)
+    assert close(errata_oracles.errata_gyro_sf_mean_rate(w1, K, ds), mean_rate_q, 1e-8)
     assert abs(mean_rate_q[1]) > 0.1 * w1 * abs(ds).max()  # never modulated (Eq. 14/15 claim zero)
     if K not in (0.0, 0.5, -0.5, 1.0, -1.0):
         # bounded phi_U constant: mean of phi_U over whole periods
-        assert theory.errata_gyro_sf_phi_u_constant(K, ds) == pytest.approx(q["phi_int"][-1][2] / t[-1], rel=1e-7)
+        assert errata_oracles.errata_gyro_sf_phi_u_constant(K, ds) == pytest.approx(
+            q["phi_int"][-1][2] / t[-1], rel=1e-7)
         assert theory.predict(w1, K, gyro_scale_factor=ds).mean_phi[2] == pytest.approx(
             q["phi_int"][-1][2] / t[-1], rel=1e-7)
 
@@ -398,7 +400,7 @@ def test_accel_scale_factor_vertical_and_constants(K):
     q = quadrature(w1, K * w1, t, accel_matrix=np.diag(dsa))
     rate_q, _ = fit_powers(t, q["dv"], [1])
     assert close(theory.accel_secular_specific_force(w1, K, dsa), rate_q[0], 1e-8)
-    assert theory.errata_accel_sf_vertical_rate(K, dsa) == pytest.approx(rate_q[0][2], rel=1e-8)
+    assert errata_oracles.errata_accel_sf_vertical_rate(K, dsa) == pytest.approx(rate_q[0][2], rel=1e-8)
     assert close(rate_q[0][:2], np.zeros(2), 1e-7, scale=abs(rate_q[0][2]))  # horizontal: no secular term
     # dP_U(T) = rate T^2/2 + B_U T (Eq. 40 lacks g and the 1/2)
     pred = theory.predict(w1, K, accel_scale_factor=dsa)
@@ -409,7 +411,7 @@ def test_accel_scale_factor_vertical_and_constants(K):
                                                                rel=1e-7)
     if K not in (0.0, 1.0, -1.0, 0.5, -0.5):
         mean_dv = q["dp"][-1][:2] / t[-1]  # horizontal means (no secular part there)
-        assert close(theory.errata_accel_sf_velocity_constants(w1, K, dsa), mean_dv, 1e-7)
+        assert close(errata_oracles.errata_accel_sf_velocity_constants(w1, K, dsa), mean_dv, 1e-7)
         assert close(pred.mean_velocity[:2], mean_dv, 1e-7)
 
 
@@ -424,7 +426,7 @@ def test_gyro_skew_installation_is_bounded_for_every_k(K):
     t = np.array([0.7, 3.3, 1.0 * period_of(w1, K), 2.0 * period_of(w1, K)])
     t.sort()
     q = quadrature(w1, K * w1, t, gyro_matrix=n)
-    assert close(theory.errata_installation_phi(w1, K, g_ang, t), q["phi"], 1e-8)
+    assert close(errata_oracles.errata_installation_phi(w1, K, g_ang, t), q["phi"], 1e-8)
     assert close(theory.predict(w1, K, gyro_misalignment=n).phi.at(t), q["phi"], 1e-8)
     assert np.abs(theory.predict(w1, K, gyro_misalignment=n).phi_rate).max() < 1e-12
     # mean offset (I - Cbar) G over whole periods (Eq. 30's installation row lacks the G_x term)
@@ -479,9 +481,9 @@ def test_nonorthogonality_secular_terms(K):
     assert close(theory.gyro_secular_rate(w1, K, n), gyro_rate_q, 1e-7, scale=w1)
     assert close(theory.accel_secular_specific_force(w1, K, accel_misalignment=n), accel_rate_q, 1e-7, scale=G)
     if K != -0.5 and K != -1.0:  # the errata_ transcriptions give no (or, at K = -1/2, a wrong) gyro expression there
-        assert close(theory.errata_gyro_nonorth_secular(w1, K, n), gyro_rate_q, 1e-7, scale=w1)
+        assert close(errata_oracles.errata_gyro_nonorth_secular(w1, K, n), gyro_rate_q, 1e-7, scale=w1)
     if K not in (-0.5, -1.0):
-        assert close(theory.errata_accel_nonorth_secular(K, n), accel_rate_q, 1e-7, scale=G)
+        assert close(errata_oracles.errata_accel_nonorth_secular(K, n), accel_rate_q, 1e-7, scale=G)
 
 
 def test_errata_gyro_nonorthogonality_sign_at_minus_half_is_wrong():
@@ -497,7 +499,7 @@ def test_errata_gyro_nonorthogonality_sign_at_minus_half_is_wrong():
         rates[K] = -(q["phi"][1] - q["phi"][0]) / (t[1] - t[0])
     assert rates[0.5][2] == pytest.approx(w1 * 1.0 / 4, rel=1e-7)
     assert rates[-0.5][2] == pytest.approx(w1 * 1.0 / 4, rel=1e-7)
-    assert theory.errata_gyro_nonorth_secular(w1, -0.5, n)[2] == pytest.approx(-w1 / 4)  # as printed
+    assert errata_oracles.errata_gyro_nonorth_secular(w1, -0.5, n)[2] == pytest.approx(-w1 / 4)  # as printed
     assert theory.gyro_secular_rate(w1, -0.5, n)[2] == pytest.approx(rates[-0.5][2], rel=1e-9)
 
 
