@@ -274,6 +274,18 @@ def test_captions_state_the_numbers(built, tables):
     assert "stationary trajectory only" in html
 
 
+def test_a_failing_caption_stops_the_report_with_the_figure_named(built, tables, studies):
+    spec = next(f for f in built["plan"] if f["kind"] == "median_heatmap")
+    broken = {**tables, "bootstrap": tables["bootstrap"].drop(columns=["median"])}
+    with pytest.raises(report.CaptionError, match=spec["stem"]) as info:
+        report.figure_caption(spec, studies, broken)
+    assert isinstance(info.value.__cause__, KeyError)
+    with pytest.raises(report.CaptionError, match=built["plan"][0]["stem"]):   # the first figure's caption
+        report.build_html(**{**built["args"], "tables": broken})
+    with pytest.raises(report.CaptionError, match="no caption writer"):
+        report.figure_caption({**spec, "kind": "unknown_kind"}, studies, tables)
+
+
 # =============================================================================== HTML
 
 
