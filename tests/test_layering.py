@@ -16,10 +16,12 @@ LAYERS = [
     ("kernels", {"kernels", "_jit"}),          # _jit: the one njit decorator the kernels share
     ("simulation", {"units", "errors", "fileio", "earth", "imu", "platform", "trajectory", "metrics",
                     "run", "process", "progress", "theory", "theory_noise"}),
-    ("study", {"config", "plan", "batch", "pipeline", "preflight", "results", "budget"}),
-    ("statistics and report", {"selection", "verdicts", "stats", "sequential", "table7", "plots", "report",
+    ("study", {"config", "plan", "batch", "pipeline", "preflight", "results", "budget",
+               "candidates"}),
+    ("statistics and report", {"selection", "verdicts", "stats", "sequential", "design_selection", "table7", "plots", "design_plots", "report",
+                               "design_report",
                                "report_beyond"}),
-    ("command line and API", {"__init__", "api", "cli", "batch_cli", "theory_cli"}),
+    ("command line and API", {"__init__", "api", "cli", "batch_cli", "theory_cli", "design_cli"}),
 ]
 RANK = {m: i for i, (_, mods) in enumerate(LAYERS) for m in mods}
 #: What the kernels may import beyond each other.

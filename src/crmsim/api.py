@@ -122,3 +122,23 @@ def load(path) -> pd.DataFrame:
             return results.load(cand)
     raise InputPathError("study", path, "holds no runs.parquet and no runs/ folder (a study folder of "
                          "`crmsim batch` or the workflow, e.g. results/k_sweep)")
+
+
+def design(imu, trajectories, max_rate_dps: float, max_accel_dps2: float, *, out="design", rate_hz: float = 1000.0,
+           seed: int = 0, threads: int | None = None, **options) -> pd.DataFrame:
+    """Choose the rotation scheme for an IMU, flights and motor limits (as ``crmsim design``); return the ranking.
+
+    imu: a built-in spec or a YAML path; trajectories: one name or a list; max_rate_dps (deg/s) and
+    max_accel_dps2 (deg/s^2): the motors.  Further keywords are the keys of a config's ``design`` block
+    (docs/design.md): measure, objective, delta, alpha, budget_runs, block, growth, max_draws, rates_dps,
+    k, dwell, encoder_bits, distribution, duration_s ({trajectory: s}), theory_keep, max_candidates.
+    Every file of the design is written to ``out``; an interrupted design continues from its chunk files.
+    Progress goes to stderr.
+    Returns the ranked candidates (crmsim.design_selection.ranking): survivors first, then by the mean objective.
+    """
+    from .design_cli import design_config, run_design
+
+    trajs = [trajectories] if isinstance(trajectories, (str, Path)) else [str(t) for t in trajectories]
+    raw = design_config({"imu": str(imu), "trajectories": trajs, "max_rate_dps": max_rate_dps,
+                         "max_accel_dps2": max_accel_dps2, **options}, rate_hz=rate_hz, seed=seed)
+    return run_design(raw, out, threads)

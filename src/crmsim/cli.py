@@ -177,7 +177,7 @@ def build_parser() -> argparse.ArgumentParser:
         theory_cli.add_parser(sub)
     except ImportError:
         pass
-    for extra in ("batch_cli",):
+    for extra in ("batch_cli", "design_cli"):
         try:
             mod = __import__(f"crmsim.{extra}", fromlist=["add_parser"])
             mod.add_parser(sub)

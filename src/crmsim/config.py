@@ -203,6 +203,11 @@ def validate_config(raw) -> dict:
     if not isinstance(raw, dict):
         raise ConfigError("config", raw, "a mapping of keys to values")
     cfg = check_schema(copy.deepcopy(raw))
+    if "design" in cfg:
+        from .candidates import expand_design
+
+        expand_design(cfg)                # the design block becomes a sequential study (crmsim.candidates)
+        cfg = check_schema(cfg)
     models = cfg["imu_models"]
     declared = set(models)              # the models the user defined (before any arm is derived)
     rate_top = float(cfg["rate_hz"])
@@ -215,7 +220,7 @@ def validate_config(raw) -> dict:
         for key in ("error_rate_hz", "timeseries_rate_hz"):
             _check_sub_rate(f"{where}.rate_hz", cfg[key], rate, key)
         if st.get("sequential"):
-            _check_sequential(cfg, sname, st, raw["studies"][sname])
+            _check_sequential(cfg, sname, st, (raw.get("studies") or {}).get(sname))
         for m in st.get("imu_models", list(models)[:1]):
             if m not in declared:
                 raise ConfigError(f"{where}.imu_models", m, "one of " + ", ".join(n for n in models if n in declared))
@@ -367,12 +372,13 @@ def _check_sequential(cfg: dict, sname: str, st: dict, raw_st) -> None:
     the same number.  The first round must hold the KN first stage (``verdicts.n0`` draws).
     """
     seq = st["sequential"]
-    where = f"studies.{sname}.sequential"
+    # a design study's rounds come from the config's design block: name its keys (no KN stage there)
+    where = "design" if "design" in st else f"studies.{sname}.sequential"
     block, most = int(seq["block"]), int(seq["max_draws"])
     if most < block:
         raise ConfigError(f"{where}.max_draws", seq["max_draws"], f"an integer >= block = {block}")
     n0 = int((cfg.get("verdicts") or {}).get("n0", DEFAULT_KN_N0))
-    if block < n0:
+    if block < n0 and "design" not in st:
         raise ConfigError(f"{where}.block", seq["block"], f"an integer >= verdicts.n0 = {n0} (the first round "
                           "holds the first stage of the KN procedure)")
     rounds = len(round_bounds(block, most, float(seq.get("growth", 1.0))))

@@ -194,7 +194,7 @@ def _ballistic_flight_time(traj: str, earth: str) -> float:
 
 
 @lru_cache(maxsize=256)
-def _default_duration(traj: str, earth: str) -> float:
+def default_duration(traj: str, earth: str) -> float:
     from .trajectory import load_trajectory
 
     tr = load_trajectory(traj)
@@ -212,7 +212,7 @@ def estimated_samples(plan: pd.DataFrame) -> np.ndarray:
         earth = plan.earth.astype(str).to_numpy()
         for t, e in sorted(set(zip(traj[own].tolist(), earth[own].tolist()))):
             m = own & (traj == t) & (earth == e)
-            out[m] = _default_duration(t, e) * rate[m]
+            out[m] = default_duration(t, e) * rate[m]
     return out
 
 

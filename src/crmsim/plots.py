@@ -53,7 +53,7 @@ ENVELOPE_PANELS = (("d_roll", "roll error", "deg"),
                    ("dp_h", "horizontal position error", "m"))
 
 #: Style applied while a figure is built (does not leak into the caller's rcParams).
-_STYLE = {**sns.axes_style("ticks"), "axes.grid": True, "grid.color": "0.88", "grid.linewidth": 0.6,
+STYLE = {**sns.axes_style("ticks"), "axes.grid": True, "grid.color": "0.88", "grid.linewidth": 0.6,
           "font.size": 9, "axes.titlesize": 9, "axes.labelsize": 9, "legend.fontsize": 8,
           "xtick.labelsize": 8, "ytick.labelsize": 8, "font.family": "DejaVu Sans"}
 
@@ -80,7 +80,7 @@ def _positive_span_log(values) -> bool:
     return v.size >= 2 and float(v.max() / v.min()) > LOG_SPAN
 
 
-def _new_figure(n_panels: int, *, panel_size=(3.6, 3.0), ncols: int | None = None, sharey: bool = False):
+def new_figure(n_panels: int, *, panel_size=(3.6, 3.0), ncols: int | None = None, sharey: bool = False):
     ncols = ncols or min(n_panels, 3)
     nrows = int(np.ceil(n_panels / ncols))
     fig = Figure(figsize=(panel_size[0] * ncols + 0.4, panel_size[1] * nrows + 0.5), layout="constrained")
@@ -176,8 +176,8 @@ def plot_error_distribution(runs: pd.DataFrame, measure: str = "horizontal_posit
     sins_ok = _ok(sins) & np.isfinite(sins_vals)
     span_vals = np.concatenate([values[ok], sins_vals[sins_ok]]) if show_sins else values[ok]
     log = use_log_scale(span_vals)
-    with matplotlib.rc_context(_STYLE):
-        fig, axes = _new_figure(len(trajs), panel_size=(4.2, 3.2), sharey=True)
+    with matplotlib.rc_context(STYLE):
+        fig, axes = new_figure(len(trajs), panel_size=(4.2, 3.2), sharey=True)
         for ax, traj in zip(axes, trajs):
             in_traj = _str(sel["trajectory"]) == traj
             ks = sorted(set(sel["K"].astype(float).to_numpy()[in_traj].tolist()))
@@ -250,8 +250,8 @@ def plot_median_heatmap(runs: pd.DataFrame, measure: str = "horizontal_position_
     allv = allv[np.isfinite(allv)]
     log = use_log_scale(allv)
     norm = LogNorm(vmin=allv.min(), vmax=allv.max()) if log else Normalize(vmin=allv.min(), vmax=allv.max())
-    with matplotlib.rc_context(_STYLE):
-        fig, axes = _new_figure(len(grids), panel_size=(5.0, 3.6))
+    with matplotlib.rc_context(STYLE):
+        fig, axes = new_figure(len(grids), panel_size=(5.0, 3.6))
         for ax, (traj, g) in zip(axes, grids.items()):
             shown = g.iloc[::-1]  # fastest rate at the top
             shown = shown.rename(index=lambda w: f"{w:g}", columns=lambda k: f"{k:g}")
@@ -290,8 +290,8 @@ def plot_rate_dependence(runs: pd.DataFrame, measure: str = "horizontal_position
         raise ValueError("plot_rate_dependence: no complete draws across the rates")
     logy = use_log_scale(boot[["median", "ci_low", "ci_high"]].to_numpy(float))
     logx = use_log_scale(boot["omega_r1_dps"].to_numpy(float))
-    with matplotlib.rc_context(_STYLE):
-        fig, (ax,) = _new_figure(1, panel_size=(5.6, 3.8))
+    with matplotlib.rc_context(STYLE):
+        fig, (ax,) = new_figure(1, panel_size=(5.6, 3.8))
         for i, (traj, g) in enumerate(boot.groupby("trajectory", sort=True)):
             g = g.sort_values("omega_r1_dps")
             w = g["omega_r1_dps"].to_numpy(float)
@@ -373,8 +373,8 @@ def plot_error_envelopes(runs: pd.DataFrame, timeseries: pd.DataFrame, trajector
         raise ValueError("plot_error_envelopes: no runs with time series for this selection")
     env = {(name, col): envelopes(g, timeseries, col, band) for name, g in groups.items() for col, _, _ in panels}
     rate_text = f", ω_r1 = {float(omega_r1_dps):g} deg/s" if omega_r1_dps is not None else ""
-    with matplotlib.rc_context(_STYLE):
-        fig, axes = _new_figure(len(panels), panel_size=(4.0, 3.2), ncols=len(panels))
+    with matplotlib.rc_context(STYLE):
+        fig, axes = new_figure(len(panels), panel_size=(4.0, 3.2), ncols=len(panels))
         for ax, (col, desc, unit) in zip(axes, panels):
             stacked = np.concatenate([env[(n, col)][["median", "low", "high"]].to_numpy(float).ravel()
                                       for n in groups])
@@ -420,8 +420,8 @@ def plot_best_k_probability(bootstrap: pd.DataFrame, measure: str = "horizontal_
     trajs = _trajectories(b, trajectories)
     if not trajs:
         raise ValueError("plot_best_k_probability: no bootstrap rows for this selection")
-    with matplotlib.rc_context(_STYLE):
-        fig, axes = _new_figure(len(trajs), panel_size=(4.0, 3.0), sharey=True)
+    with matplotlib.rc_context(STYLE):
+        fig, axes = new_figure(len(trajs), panel_size=(4.0, 3.0), sharey=True)
         for ax, traj in zip(axes, trajs):
             g = b.loc[_str(b["trajectory"]) == traj].sort_values("K")
             ks = g["K"].to_numpy(float)
@@ -468,8 +468,8 @@ def plot_theory_vs_simulation(comparison: pd.DataFrame, *, predicted_label: str 
     measure = str(comparison["measure"].iloc[0]) if "measure" in comparison.columns else None
     ylabel = stats.measure_label(measure) if measure is not None and stats.measure_unit(measure) == unit \
         else f"error ({unit})"
-    with matplotlib.rc_context(_STYLE):
-        fig, axes = _new_figure(len(parts), panel_size=(4.2, 3.2))
+    with matplotlib.rc_context(STYLE):
+        fig, axes = new_figure(len(parts), panel_size=(4.2, 3.2))
         for ax, (key, g) in zip(axes, parts):
             g = g.sort_values("K")
             k = g["K"].to_numpy(float)
@@ -532,8 +532,8 @@ def plot_error_budget(budget: pd.DataFrame, trajectory: str, method: str = "one_
         raise ValueError(f"plot_error_budget: no {method} rows for trajectory {trajectory}")
     channels = [c for c in ("horizontal", "vertical", "roll", "yaw") if c in set(df["channel"])]
     terms = [t for t in _BUDGET_HATCH if t in set(df["term"])]
-    with matplotlib.rc_context(_STYLE):
-        fig, axes = _new_figure(len(channels), panel_size=(3.4, 3.0), ncols=min(4, len(channels)), sharey=True)
+    with matplotlib.rc_context(STYLE):
+        fig, axes = new_figure(len(channels), panel_size=(3.4, 3.0), ncols=min(4, len(channels)), sharey=True)
         for ax, ch in zip(axes, channels):
             d = df[df["channel"] == ch]
             ks = sorted(set(d["K"].astype(float)))
@@ -566,8 +566,8 @@ def plot_scheme_comparison(runs: pd.DataFrame, measure: str = "roll_max_abs", im
     log = use_log_scale(values[np.isfinite(values)])
     trajs = _trajectories(sel, None)
     markers = ["o", "s", "^", "D", "v"]
-    with matplotlib.rc_context(_STYLE):
-        fig, axes = _new_figure(len(trajs), panel_size=(4.2, 3.2))
+    with matplotlib.rc_context(STYLE):
+        fig, axes = new_figure(len(trajs), panel_size=(4.2, 3.2))
         for ax, traj in zip(axes, trajs):
             in_t = _str(sel["trajectory"]) == traj
             for i, sch in enumerate(sorted(set(_str(sel["scheme"])[in_t]))):

@@ -356,8 +356,13 @@ def navigate_draws(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz: 
 
 def navigate_draw(truth: Truth, draw: ImuDraw, timeseries_rate_hz: float | None = None,
                   divergence_bound_m: float = DEFAULT_DIVERGENCE_M, enc_nav: np.ndarray | None = None,
-                  error_rate_hz: float = DEFAULT_ERROR_RATE_HZ) -> RunResult:
-    """Navigate one draw through a prepared truth; statistics and optional decimated time series."""
+                  error_rate_hz: float | None = None) -> RunResult:
+    """Navigate one draw through a prepared truth; statistics and optional decimated time series.
+
+    error_rate_hz None: DEFAULT_ERROR_RATE_HZ, or half the IMU rate where that is lower (a 100 Hz IMU
+    evaluates its errors at 50 Hz), as a study's config must set it."""
+    if error_rate_hz is None:
+        error_rate_hz = min(DEFAULT_ERROR_RATE_HZ, truth.rate_hz / 2)
     res = navigate_draws(truth, [draw], ts_mask=[timeseries_rate_hz is not None],
                          timeseries_rate_hz=timeseries_rate_hz, divergence_bound_m=divergence_bound_m,
                          error_rate_hz=error_rate_hz, enc_nav=enc_nav)

@@ -639,6 +639,29 @@ def _tost_p_batch(dbar: np.ndarray, se: np.ndarray, delta: np.ndarray, df: int) 
     return np.where(se > 0, p, exact)
 
 
+def _look(Y: np.ndarray, alive: np.ndarray, act: np.ndarray, elim: np.ndarray, nl: int, a: float, delta):
+    """One look at the first ``nl`` draws: screen out (in place, for the repetitions ``act``) every
+    alternative a survivor beats by a one-sided paired t bound at a / (k - 1); return the survivors'
+    means, the margin at this look and whether every pair of survivors is within it (paired TOST at a)."""
+    k = Y.shape[2]
+    X = np.where(alive[:, None, :], Y[:, :nl, :], 0.0)        # screened-out columns may be NaN later
+    m = X.mean(axis=1)
+    S2 = _difference_variances(X, m)
+    se = np.sqrt(S2 / nl)
+    t = float(sps.t.ppf(1.0 - a / (k - 1), nl - 1))
+    beaten = ((m[:, :, None] > m[:, None, :] + t * se) & alive[:, None, :]).any(axis=2)
+    newly = act[:, None] & alive & beaten
+    elim[newly] = nl
+    alive &= ~newly
+    level = np.where(alive, m, np.inf).min(axis=1)
+    d_look = _margins(delta, level[:, None])
+    dbar = m[:, None, :] - m[:, :, None]                          # mean of y_j - y_i at [i, j]
+    p = _tost_p_batch(dbar, se, d_look[:, None, None], nl - 1)
+    pairs = alive[:, :, None] & alive[:, None, :] & np.triu(np.ones((k, k), dtype=bool), 1)
+    equiv = np.where(pairs, p < a, True).all(axis=(1, 2))      # intersection-union: every pair within delta
+    return m, d_look, equiv
+
+
 def _screen_core(Y: np.ndarray, in_claim: np.ndarray, delta, alpha: float, looks: Looks) -> ScreenBatch:
     R, n, k = Y.shape
     a = alpha / looks.planned
@@ -647,30 +670,15 @@ def _screen_core(Y: np.ndarray, in_claim: np.ndarray, delta, alpha: float, looks
     alive = np.ones((R, k), dtype=bool)
     elim = np.zeros((R, k), dtype=np.int64)
     dl = np.full(R, np.nan)
-    iu = np.triu(np.ones((k, k), dtype=bool), 1)
     for nl in looks.points(n):
         act = status == 0
         if not act.any():
             break
-        X = np.where(alive[:, None, :], Y[:, :nl, :], 0.0)        # screened-out columns may be NaN later
-        m = X.mean(axis=1)
-        S2 = _difference_variances(X, m)
-        se = np.sqrt(S2 / nl)
-        t = float(sps.t.ppf(1.0 - a / (k - 1), nl - 1))
-        beaten = ((m[:, :, None] > m[:, None, :] + t * se) & alive[:, None, :]).any(axis=2)
-        newly = act[:, None] & alive & beaten
-        elim[newly] = nl
-        alive &= ~newly
+        _, d_look, equiv = _look(Y, alive, act, elim, nl, a, delta)
         n_draws[act] = nl
+        dl[act] = d_look[act]
         in_c = (alive & in_claim).any(axis=1)
         out_c = (alive & ~in_claim).any(axis=1)
-        level = np.where(alive, m, np.inf).min(axis=1)
-        d_look = _margins(delta, level[:, None])
-        dl[act] = d_look[act]
-        dbar = m[:, None, :] - m[:, :, None]                          # mean of y_j - y_i at [i, j]
-        p = _tost_p_batch(dbar, se, d_look[:, None, None], nl - 1)
-        pairs = alive[:, :, None] & alive[:, None, :] & iu
-        equiv = np.where(pairs, p < a, True).all(axis=(1, 2))      # intersection-union: every pair within delta
         status[act & ~out_c] = 1
         status[act & out_c & ~in_c] = 2
         status[act & out_c & in_c & equiv] = 3
@@ -694,6 +702,53 @@ def screen_batch(y, claim_mask, delta, alpha: float = 0.05, looks: Looks | None 
     if not np.isfinite(Y[:, :first]).all():
         raise ConfigError("y", "a non-finite value before the first look", "finite values up to the first look")
     return _screen_core(Y, mask, _check_delta_spec(delta), _check_alpha(alpha), looks)
+
+
+#: Outcome codes of :func:`select_batch` (index = code): still open; one alternative left (the best);
+#: the survivors all within the margin of each other; the last look reached with neither.
+SELECT_STATUS = ("open", "best", "within_delta", "undecided")
+
+
+def select_batch(y, delta, alpha: float = 0.05, looks: Looks | None = None) -> ScreenBatch:
+    """Select the best alternative (smallest mean) of ``y[repetition, draw, alternative]`` by the same
+    sequential screening as :func:`screen_batch`, without a claim: stop when one alternative is left
+    ('best') or when every pair of survivors is within ``delta`` by paired TOST ('within_delta').
+
+    The survivors contain the best alternative with probability >= 1 - alpha at every look (the
+    elimination is the one of the claim procedure: each look, each pair, at alpha / (L (k - 1))), so the
+    set is a valid selection also when the looks stop early (a run budget spent).  ``status`` indexes
+    :data:`SELECT_STATUS`; the other fields as in :class:`ScreenBatch`.
+    """
+    Y = _as_draws(y, ndim=3, allow_nan=True)
+    if Y.shape[2] < 2:
+        raise ConfigError("y", f"{Y.shape[2]} alternative(s)", "at least 2 alternatives to select from")
+    looks = looks or Looks()
+    points = looks.points(Y.shape[1])
+    if not points:
+        raise ConfigError("y", f"{Y.shape[1]} draws", f"at least the first look ({looks.block} draws)")
+    if not np.isfinite(Y[:, :points[0]]).all():
+        raise ConfigError("y", "a non-finite value before the first look", "finite values up to the first look")
+    delta = _check_delta_spec(delta)
+    a = _check_alpha(alpha) / looks.planned
+    R, n, k = Y.shape
+    status = np.zeros(R, dtype=np.int64)
+    n_draws = np.zeros(R, dtype=np.int64)
+    alive = np.ones((R, k), dtype=bool)
+    elim = np.zeros((R, k), dtype=np.int64)
+    dl = np.full(R, np.nan)
+    for nl in points:
+        act = status == 0
+        if not act.any():
+            break
+        _, d_look, equiv = _look(Y, alive, act, elim, nl, a, delta)
+        n_draws[act] = nl
+        dl[act] = d_look[act]
+        one = alive.sum(axis=1) == 1
+        status[act & one] = 1
+        status[act & ~one & equiv] = 2
+    if looks.final(n):
+        status[status == 0] = 3
+    return ScreenBatch(status, n_draws, alive, elim, dl, a)
 
 
 # ---------------------------------------------------------------------------- power

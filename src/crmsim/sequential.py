@@ -54,8 +54,9 @@ import pandas as pd
 from .config import MIN_RATE_DPS, round_bounds
 from .pipeline import chunk_round, read_runs_files, round_id, study_plan
 
-#: Version tag of the decision file.
+#: Version tag of the decision file (a design study's decisions: crmsim.design, their own tag).
 DECISION_FORMAT = "crmsim.sequential.decision/1"
+DESIGN_DECISION_FORMAT = "crmsim.design.decision/1"
 K_CLAIMS = ("k2_or_k3_best", "k_in_pm1_worse")
 RATE_CLAIM = "rate_above_20dps_hardly_matters"
 STATES = ("open", "decided", "budget", "futile")
@@ -147,6 +148,10 @@ def scheduled(rows: pd.DataFrame, decision: dict | None) -> pd.DataFrame:
     """The rows a decision keeps for the next round (all of them without a decision: round 0)."""
     if decision is None:
         return rows
+    if decision.get("format") == DESIGN_DECISION_FORMAT:
+        from .candidates import scheduled_mask
+
+        return rows.loc[scheduled_mask(rows, decision)]
     k_open, rate_open = _open_keys(decision)
     traj = rows["trajectory"].astype(str).to_numpy()
     model = rows["imu_model"].astype(str).to_numpy()
@@ -268,6 +273,10 @@ def decide(cfg: dict, study: str, r: int, runs: pd.DataFrame, previous: dict | N
     Only the groups open after round r - 1 (every group after round 0) are judged again; a closed
     group keeps its entry.  ``next_round`` is r + 1 if a group is still open, else None.
     """
+    if cfg["studies"][study].get("design"):
+        from .design_selection import decide as decide_design
+
+        return decide_design(cfg, study, r, runs, previous)
     seq = settings(cfg, study)
     lo, hi = seq.draws(r)
     if (r == 0) != (previous is None) or (previous is not None and previous["next_round"] != r):
@@ -306,9 +315,9 @@ def parse_decision(text: str, where: str = "decision") -> dict:
         d = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ConfigError(where, f"line {exc.lineno}", "a decision file of crmsim.sequential (JSON)") from None
-    if not isinstance(d, dict) or d.get("format") != DECISION_FORMAT:
+    if not isinstance(d, dict) or d.get("format") not in (DECISION_FORMAT, DESIGN_DECISION_FORMAT):
         raise ConfigError(where, d.get("format") if isinstance(d, dict) else type(d).__name__,
-                          f"a decision file of format {DECISION_FORMAT}")
+                          f"a decision file of format {DECISION_FORMAT} or {DESIGN_DECISION_FORMAT}")
     return d
 
 
@@ -326,6 +335,10 @@ def write_decision(decision: dict, path) -> Path:
 
 def summary(decision: dict) -> str:
     """One line per round for logs: draws, open / decided / budget counts."""
+    if decision.get("format") == DESIGN_DECISION_FORMAT:
+        from .design_selection import summary as design_summary
+
+        return design_summary(decision)
     counts = {s: sum(g["state"] == s for g in decision["groups"]) for s in STATES}
     nxt = "no further round" if decision["next_round"] is None else f"round {decision['next_round']} next"
     lo, hi = decision["draws"]

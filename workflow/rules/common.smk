@@ -75,11 +75,15 @@ def study_chunks(study):
     return sorted({c for _, rows in _rounds(study) for c in rows.chunk})
 
 
+def _decision_files(study):
+    if SEQUENTIAL[study] is None:
+        return []
+    return [decision_file(study, r) for r, _ in _rounds(study)]
+
+
 def study_decision_files(wildcards):
     """The decision of every round of a sequential study (none for a fixed study)."""
-    if SEQUENTIAL[wildcards.study] is None:
-        return []
-    return [decision_file(wildcards.study, r) for r, _ in _rounds(wildcards.study)]
+    return _decision_files(wildcards.study)
 
 
 def plan_inputs(wildcards):
@@ -116,12 +120,14 @@ def chunk_decision(wildcards):
 
 
 def decision_config(wildcards):
-    """What a decision depends on besides the runs: the study's sequential block and the verdict settings."""
+    """What a decision depends on besides the runs: the study's sequential block, its design block (a design
+    study's selection settings) and the verdict settings."""
     st = CONFIG["studies"][wildcards.study]
+    keep = {k: st[k] for k in ("sequential", "design") if k in st}
     return _canonical(
         {
             "verdicts": CONFIG.get("verdicts") or {},
-            "studies": {wildcards.study: {"sequential": st["sequential"]}},
+            "studies": {wildcards.study: keep},
         }
     )
 
@@ -201,6 +207,7 @@ def all_targets(wildcards):
         + all_summary_files(wildcards)
         + analysis_targets(wildcards)
         + beyond_targets(wildcards)
+        + design_targets(wildcards)
     )
 
 
@@ -208,9 +215,11 @@ def all_targets(wildcards):
 
 
 def beyond_studies():
-    """Studies with an error-budget block or reversing schemes."""
+    """Studies with an error-budget block or reversing schemes (a design study has its own report)."""
     out = []
     for s, st in CONFIG["studies"].items():
+        if "design" in st:
+            continue
         kinds = {sc.get("scheme") for sc in st["schemes"]}
         if "budget" in st or "crm_reversing" in kinds or "srm_reversing" in kinds:
             out.append(s)
@@ -232,3 +241,36 @@ def beyond_targets(wildcards):
     if not beyond_studies():
         return []
     return [f"{REPORT_DIR}/beyond.html", f"{REPORT_DIR}/beyond.pdf"]
+
+
+# ---- a design block (crmsim.candidates): its study, then the ranking and report (workflow/rules/design.smk)
+
+DESIGN_STUDY = "design" if "design" in CONFIG else None
+
+
+def design_decision_files(wildcards):
+    return _decision_files(DESIGN_STUDY)
+
+
+def design_config(wildcards):
+    """What the design's outputs depend on: the design block, its study and IMU model, the shared options."""
+    keys = ("seed", "rate_hz", "earth", "error_rate_hz", "timeseries_rate_hz")
+    st = CONFIG["studies"][DESIGN_STUDY]
+    return _canonical(
+        {
+            **{k: CONFIG.get(k) for k in keys},
+            "design": CONFIG["design"],
+            "imu_models": {m: CONFIG["imu_models"][m] for m in st["imu_models"]},
+            "studies": {DESIGN_STUDY: st},
+        }
+    )
+
+
+def design_targets(wildcards):
+    if DESIGN_STUDY is None:
+        return []
+    return [
+        "results/design/ranking.parquet",
+        f"{REPORT_DIR}/design/design.html",
+        f"{REPORT_DIR}/design/design.pdf",
+    ]

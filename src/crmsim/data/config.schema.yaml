@@ -2,7 +2,9 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: crmsim study configuration (config/config.yaml)
 type: object
 additionalProperties: false
-required: [studies]
+anyOf:
+  - required: [studies]
+  - required: [design]
 $defs:
   rate_dps:
     type: number
@@ -170,6 +172,20 @@ $defs:
               enum: [horizontal_position_final, vertical_position_final_abs, roll_max_abs, pitch_max_abs,
                      yaw_max_abs, velocity_final]
             default: [horizontal_position_final]
+      design:
+        description: >-
+          the selection settings of a design study (written by crmsim.candidates from the config's design block;
+          the round decisions read them)
+        type: object
+        additionalProperties: false
+        required: [measure, objective, delta, alpha, budget_runs, trajectories]
+        properties:
+          measure: {type: string}
+          objective: {enum: [worst, mean]}
+          delta: {type: number, exclusiveMinimum: 0}
+          alpha: {type: number, exclusiveMinimum: 0, maximum: 0.5}
+          budget_runs: {type: integer, minimum: 1}
+          trajectories: {type: array, minItems: 1, items: {$ref: "#/$defs/trajectory"}}
       budget:
         description: error-budget roles of the study's IMU models (see crmsim.budget)
         type: object
@@ -241,6 +257,62 @@ properties:
           type: array
           minItems: 1
           items: {enum: [bias, scale_factor, installation, noise]}
+  design:
+    description: >-
+      choose the rotation scheme for one IMU, flights and motors (crmsim design, crmsim.candidates): the
+      candidates within the motor limits run as the sequential study 'design' until the best one, or the set
+      within delta of it, is selected with probability >= 1 - alpha, or the run budget is spent
+    type: object
+    additionalProperties: false
+    required: [imu, trajectories, max_rate_dps, max_accel_dps2]
+    properties:
+      imu: {type: string, description: "a built-in IMU spec (paper_table1, bias_only) or an IMU YAML file"}
+      distribution:
+        enum: [fixed, normal]
+        default: normal
+        description: "normal: every constant of the spec drawn per axis as N(0, value^2) (a fleet of units); fixed: as given"
+      trajectories:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {$ref: "#/$defs/trajectory"}
+      duration_s:
+        description: run length per trajectory (s); default the trajectory's own
+        type: object
+        additionalProperties: {type: number, exclusiveMinimum: 0, maximum: 100000}
+      max_rate_dps: {type: number, exclusiveMinimum: 0, maximum: 3600, description: "fastest rate of either platform (deg/s)"}
+      max_accel_dps2: {type: number, exclusiveMinimum: 0, maximum: 1000000, description: "motor angular acceleration (deg/s^2): reversal ramps"}
+      encoder_bits: {type: integer, minimum: 0, maximum: 32, default: 0, description: "encoder bits per turn of both platforms (0: perfect)"}
+      measure: {type: string, default: ph_final_m, description: "the per-run statistic to minimise (its absolute value)"}
+      objective:
+        enum: [worst, mean]
+        default: worst
+        description: "over the trajectories, per paired draw: the largest error (worst) or the mean; both are reported"
+      delta: {type: number, exclusiveMinimum: 0, default: 0.5, description: "indifference margin, in the measure's unit"}
+      alpha: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.05}
+      budget_runs: {type: integer, minimum: 1, maximum: 1000000, default: 100000, description: "most runs the selection may spend"}
+      block: {type: integer, minimum: 2, maximum: 100000, default: 50, description: "draws of the first round"}
+      growth: {type: number, minimum: 1, maximum: 10, default: 2, description: "round r holds block x growth^r draws"}
+      max_draws: {type: integer, minimum: 2, maximum: 1000000, default: 2000, description: "most draws of any candidate"}
+      rates_dps:
+        description: "omega_r1 grid (deg/s); default a grid from 5 deg/s up to max_rate_dps"
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0, maximum: 3600}
+      k:
+        description: "K grid (numbers or fractions 'p/q'); default -5..5 with fractions"
+        type: array
+        minItems: 1
+        items: {$ref: "#/$defs/k_value"}
+      dwell:
+        description: "modulation periods between reversals of the reversing candidates"
+        type: array
+        uniqueItems: true
+        items: {type: integer, minimum: 1, maximum: 10000}
+        default: [1, 2, 4]
+      theory_keep: {type: number, minimum: 1, default: 3, description: "simulate only candidates whose closed form is within this factor of the best"}
+      max_candidates: {type: integer, minimum: 2, maximum: 500, default: 40, description: "most candidates simulated (the best-predicted)"}
   studies:
     type: object
     minProperties: 1
