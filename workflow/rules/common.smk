@@ -166,9 +166,10 @@ def run_options(wildcards):
 
 
 def study_config(wildcards):
-    """What the plan of one study depends on (its block, the IMU models it uses, the shared options)."""
+    """What the plan of one study depends on (its block, the IMU models it uses, the shared options; the
+    error and time-series rates only because validation checks them against rate_hz)."""
     st = CONFIG["studies"][wildcards.study]
-    keys = ("seed", "rate_hz", "earth", "spin", "chunk")
+    keys = ("seed", "rate_hz", "earth", "spin", "chunk", "error_rate_hz", "timeseries_rate_hz")
     models = st.get("imu_models", list(CONFIG["imu_models"])[:1])
     return _canonical(
         {
