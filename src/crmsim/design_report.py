@@ -23,7 +23,7 @@ from . import design_plots, design_selection, plots
 from .candidates import DESIGN_MODEL, candidate_table, design_spec, scheme_entry
 from .fileio import atomic_write_text, make_folder
 from .report import package_versions, png_data_uri, write_pdf
-from .report_beyond import CSS, _table as html_table
+from .report_beyond import CSS, html_table
 
 #: Draws of the study in recommended.yaml (a confirmation study of fixed size).
 CONFIRM_DRAWS = 1000
@@ -85,7 +85,10 @@ def recommended_config(cfg: dict, ranking: pd.DataFrame, spec) -> dict:
             "imu_models": {DESIGN_MODEL: dict(cfg["imu_models"][DESIGN_MODEL])}, "studies": {"recommended": study}}
 
 
-def _figure(stem: Path, caption: str) -> str:
+def _figure(fig, stem: Path, caption: str) -> str:
+    """Save a figure (PNG + PDF) and return it as an HTML figure with its caption."""
+    plots.save_figure(fig, stem)
+    plots.close(fig)
     return (f"<figure><img src='{png_data_uri(str(stem) + '.png')}' alt='{html.escape(caption)}'>"
             f"<figcaption>{html.escape(caption)}</figcaption></figure>")
 
@@ -118,10 +121,7 @@ def build_html(cfg: dict, decision: dict, ranking: pd.DataFrame, candidates: pd.
         f"round(s) up to {decision['draws'][1]} draws. Versions: "
         + ", ".join(f"{k} {v}" for k, v in package_versions().items()) + ".") + "</p>")
     parts.append("<h2>2. Ranking</h2>")
-    fig = design_plots.plot_ranking(ranking, label)
-    plots.save_figure(fig, figures_dir / "design_ranking")
-    plots.close(fig)
-    parts.append(_figure(figures_dir / "design_ranking",
+    parts.append(_figure(design_plots.plot_ranking(ranking, label), figures_dir / "design_ranking",
                          f"Mean {label} with its two-sided {100 * (1 - spec.alpha):g} % confidence interval; filled: "
                          "the selected set."))
     parts.append(html_table(ranking.head(40), RANKING_COLUMNS_SHOWN, left=("candidate", "state")))
@@ -130,16 +130,12 @@ def build_html(cfg: dict, decision: dict, ranking: pd.DataFrame, candidates: pd.
                  "theory_m: the closed form used to screen (stationary errors with noise, over each flight's "
                  "duration).</p>")
     parts.append("<h2>3. Error over (omega_r1, K)</h2>")
-    fig = design_plots.plot_surface(candidates, ranking, label)
-    plots.save_figure(fig, figures_dir / "design_surface")
-    plots.close(fig)
-    parts.append(_figure(figures_dir / "design_surface", "CRM candidates within the motor limits: the closed-form "
+    parts.append(_figure(design_plots.plot_surface(candidates, ranking, label), figures_dir / "design_surface",
+                         "CRM candidates within the motor limits: the closed-form "
                          "prediction of each feasible one, and the simulated mean of those simulated."))
     parts.append("<h2>4. Selection history</h2>")
-    fig = design_plots.plot_history(hist, ranking, label)
-    plots.save_figure(fig, figures_dir / "design_history")
-    plots.close(fig)
-    parts.append(_figure(figures_dir / "design_history", "Each candidate's mean at every look; a candidate stops "
+    parts.append(_figure(design_plots.plot_history(hist, ranking, label), figures_dir / "design_history",
+                         "Each candidate's mean at every look; a candidate stops "
                          "getting draws once a survivor beats it."))
     parts.append("<h2>5. Candidates not simulated</h2>")
     out = candidates[candidates.status != "simulate"]

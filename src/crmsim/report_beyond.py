@@ -30,7 +30,7 @@ img{max-width:100%;height:auto} figure{page-break-inside:avoid;margin:0.8em 0} f
 """
 
 
-def _table(df: pd.DataFrame, cols, fmt=None, left=()) -> str:
+def html_table(df: pd.DataFrame, cols, fmt=None, left=()) -> str:
     fmt = fmt or {}
     head = "".join(f"<th class='{'l' if c in left else ''}'>{html.escape(str(c))}</th>" for c in cols)
     body = []
@@ -132,7 +132,7 @@ def build_html(title: str, runs: dict, config: dict, figures_dir) -> str:
             parts.append("<h3>The two methods side by side</h3>")
             if notes:
                 parts.append("<p>Regression shares not computed: " + html.escape("; ".join(notes)) + ".</p>")
-            parts.append(_table(cmp.sort_values(["trajectory", "K", "channel", "term"]),
+            parts.append(html_table(cmp.sort_values(["trajectory", "K", "channel", "term"]),
                                 ["trajectory", "K", "channel", "term", "share_a", "share_b", "difference", "se"],
                                 left=("trajectory", "channel", "term")))
             sec += 1
@@ -142,7 +142,7 @@ def build_html(title: str, runs: dict, config: dict, figures_dir) -> str:
             th = reversal_theory(df)
             parts.append("<p>Theory (crmsim.theory.reversal_effect): terms whose secular part a reversal cancels, "
                          "and terms it keeps.</p>")
-            parts.append(_table(th, ["K", "omega_r1_dps", "cycle_s", "removed", "remaining"], left=("removed", "remaining")))
+            parts.append(html_table(th, ["K", "omega_r1_dps", "cycle_s", "removed", "remaining"], left=("removed", "remaining")))
             for model in sorted(set(df.imu_model.astype(str))):
                 for K in sorted(set(df.K.astype(float))):
                     fig = plots.plot_scheme_comparison(df, "roll_max_abs", imu_model=model, K=K)
@@ -156,7 +156,7 @@ def build_html(title: str, runs: dict, config: dict, figures_dir) -> str:
                            f"reversing. Median ratio reversing/continuous: {ratios}.")
                     parts.append(f"<figure><img src='{png_data_uri(str(stem) + '.png')}' alt='{html.escape(cap)}'>"
                                  f"<figcaption>{html.escape(cap)}</figcaption></figure>")
-            parts.append(_table(tab, ["trajectory", "imu_model", "K", "omega_r1_dps", "scheme", "n", "roll_abs_deg_median",
+            parts.append(html_table(tab, ["trajectory", "imu_model", "K", "omega_r1_dps", "scheme", "n", "roll_abs_deg_median",
                                       "roll_abs_deg_p95", "roll_ratio_rev_to_cont"],
                                 left=("trajectory", "imu_model", "scheme")))
             sec += 1
