@@ -17,7 +17,7 @@ design:
   encoder_bits: 0              # 0: perfect encoders
   measure: ph_final_m          # minimise |final horizontal position error| ...
   objective: worst             # ... of the worse of the two flights, per paired draw (the mean is reported too)
-  delta: 0.5                   # m: candidates closer than this are as good as each other
+  delta: 2.0                   # m (about 6 % of the 33 m level): closer candidates are as good as each other
   alpha: 0.05
   budget_runs: 60000
   block: 50                    # draws of the first round; round r holds block x growth^r

@@ -307,7 +307,8 @@ def _screen_by_theory(df: pd.DataFrame, spec: DesignSpec, use_theory: bool) -> p
     if use_theory:
         pred = df.theory_m.where(sim)
         best = float(pred.min())
-        over = sim & (pred > spec.theory_keep * best)
+        # the two best-predicted always stay: a selection needs something to compare
+        over = sim & (pred > spec.theory_keep * best) & (pred.rank(method="first") > 2)
         df.loc[over, "status"] = "screened"
         df.loc[over, "reason"] = [f"closed form {p:.3g} m > {spec.theory_keep:g} x the best {best:.3g} m"
                                   for p in pred[over]]
