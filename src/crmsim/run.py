@@ -18,6 +18,7 @@ from .errors import ConfigError, check_range
 from .imu import IDEAL, ImuDraw, ImuSpec, draw_imu
 from .kernels import ins as kins
 from .kernels import lanes as klanes
+from .kernels import records as krec
 from .kernels import truth as ktruth
 from .platform import Scheme
 from .trajectory import Trajectory
@@ -205,9 +206,10 @@ def build_truth(trajectory: Trajectory, scheme: Scheme, rate_hz: float = DEFAULT
     prog_a, prog_b, switches = scheme.programs(n * h)
     if switches.size:
         bnd = np.unique(np.concatenate([bnd, switches]))
-    ktruth.generate_truth(kind, seg_t0, v0, acc, att0, rate, bnd, bp, pos0, h, n, model,
-                          *prog_a, scheme.motor_a.ripple, *prog_b, scheme.motor_b.ripple, scheme.decoupled,
-                          att, vel, pos, enc, dth, dv)
+    ktruth.generate_truth(krec.Motion(kind, seg_t0, v0, acc, att0, rate, bnd, bp, pos0), h, n, model,
+                          krec.PlatformProgram(*prog_a, scheme.motor_a.ripple),
+                          krec.PlatformProgram(*prog_b, scheme.motor_b.ripple), scheme.decoupled,
+                          krec.TruthOut(att, vel, pos, enc, dth, dv))
     return Truth(tr, scheme, rate_hz, earth_model, att, vel, pos, enc, dth, dv, flight_time)
 
 
@@ -346,11 +348,13 @@ def navigate_draws(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz: 
                       n_ts=np.zeros(D, dtype=np.int64), ts_slot=ts_slot, ts_t=np.zeros((n_slots, n_ts_max)),
                       ts_e=np.zeros((n_slots, n_ts_max, kins.NQ)))
     tiles = lane_tiles([_noise_signature(e) for e in ep])
-    klanes.navigate_tiles(truth.dth, truth.dv, truth.att, truth.vel, truth.pos, truth.enc,
-                          truth.enc if enc_nav is None else enc_nav, h, earth.model_flag(truth.earth), Mg, bg, Ma, ba,
-                          ep, rng, encoder_model(truth.scheme), enc_rng, float(divergence_bound_m),
-                          error_every(truth.rate_hz, error_rate_hz), ts_every, ts_slot, out.ts_t, out.ts_e, tiles,
-                          out.stats, out.status, out.t_stop, out.n_ts)
+    klanes.navigate_tiles(
+        krec.TruthArrays(truth.dth, truth.dv, truth.att, truth.vel, truth.pos, truth.enc,
+                         truth.enc if enc_nav is None else enc_nav),
+        krec.DrawInputs(Mg, bg, Ma, ba, ep, rng, enc_rng),
+        krec.NavSettings(h, earth.model_flag(truth.earth), encoder_model(truth.scheme), float(divergence_bound_m),
+                         error_every(truth.rate_hz, error_rate_hz), ts_every),
+        krec.NavOutputs(ts_slot, out.ts_t, out.ts_e, out.stats, out.status, out.t_stop, out.n_ts), tiles)
     return out
 
 

@@ -312,17 +312,19 @@ def error_epoch_truth(att, vel, pos, enc_nav, enc_model, n, err_every, ts_every)
 # Results then differ from the scalar reference by rounding only, as the series already make them;
 # the noise generator is unaffected (its arithmetic is explicit fma), so its variates stay exact.
 @njit(fastmath={"contract"})
-def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep, rng_states, enc_model,
-                  enc_rngs, div_bound_m, err_every, ts_every, ts_slot, ts_t, ts_e, ET, lane_draw, stats, status,
-                  t_stop, n_ts):
+def navigate_tile(truth, draws, settings, out, ET, lane_draw):
     """Navigate the draws ``lane_draw`` (int64[LANES], -1 = padding) of one setting in lock-step.
 
-    Arguments as ``ins.navigate`` with a leading draw axis on the per-draw ones
-    (Mg, bg, Ma, ba, ep, rng_states, enc_rngs, stats, status, t_stop, n_ts);
-    rng_states and enc_rngs rows are advanced.  ET: ``error_epoch_truth``.  ts_slot[d] >= 0 selects the
-    time-series rows ts_t[slot], ts_e[slot] of draw d.  The noise flags
-    (white, Gauss-Markov) must be the same for every draw of the tile.
+    truth, draws, settings, out: kernels.records TruthArrays, DrawInputs, NavSettings, NavOutputs (the
+    arguments of ``ins.navigate``, with a leading draw axis on the per-draw ones); the draws' generator
+    states are advanced.  ET: ``error_epoch_truth``.  out.ts_slot[d] >= 0 selects the time-series rows
+    ts_t[slot], ts_e[slot] of draw d.  The noise flags (white, Gauss-Markov) must be the same for every
+    draw of the tile.
     """
+    dth, dv, att, vel, pos, enc, enc_nav = truth
+    Mg, bg, Ma, ba, ep, rng_states, enc_rngs = draws
+    h, model, enc_model, div_bound_m, err_every, ts_every = settings
+    ts_slot, ts_t, ts_e, stats, status, t_stop, n_ts = out
     L = LANES
     nl = lane_draw.shape[0]
     n = dth.shape[0]
@@ -779,12 +781,10 @@ def navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba
 
 
 @njit(parallel=True)
-def navigate_tiles(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep, rng_states, enc_model,
-                   enc_rngs, div_bound_m, err_every, ts_every, ts_slot, ts_t, ts_e, tiles, stats, status, t_stop,
-                   n_ts):
-    """All tiles (rows of ``tiles``: int64[n_tiles, LANES] draw indices, -1 = padding) in parallel."""
-    ET = error_epoch_truth(att, vel, pos, enc_nav, enc_model, dth.shape[0], err_every, ts_every)
+def navigate_tiles(truth, draws, settings, out, tiles):
+    """All tiles (rows of ``tiles``: int64[n_tiles, LANES] draw indices, -1 = padding) in parallel;
+    the other arguments as :func:`navigate_tile`."""
+    ET = error_epoch_truth(truth.att, truth.vel, truth.pos, truth.enc_nav, settings.enc_model, truth.dth.shape[0],
+                           settings.err_every, settings.ts_every)
     for t in prange(tiles.shape[0]):
-        navigate_tile(dth, dv, att, vel, pos, enc, enc_nav, h, model, Mg, bg, Ma, ba, ep, rng_states, enc_model,
-                      enc_rngs, div_bound_m, err_every, ts_every, ts_slot, ts_t, ts_e, ET, tiles[t], stats, status,
-                      t_stop, n_ts)
+        navigate_tile(truth, draws, settings, out, ET, tiles[t])

@@ -377,13 +377,12 @@ def _sensor_trig(ct, st, cg, sg, cp, sp, dth, dga, dps, vE, vN, vU, aE, aN, aU,
 
 
 @njit
-def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos0, h, n, model,
-                   pa_t0, pa_th0, pa_w0, pa_acc, rip_a, pb_t0, pb_th0, pb_w0, pb_acc, rip_b, decoupled,
-                   att, vel, pos, enc, dth, dv):
-    """Fill the truth arrays for n sample intervals (n+1 samples).
+def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, out):
+    """Fill the truth arrays ``out`` (kernels.records.TruthOut) for n sample intervals (n+1 samples).
 
-    pa_*, pb_*: the angle programs of platforms A and B (see prog_angle); in
-    decoupled mode motor A adds the cancellation of the body roll to program A.
+    motion: kernels.records.Motion; h: sample interval (s); model: Earth model flag.
+    prog_a, prog_b: kernels.records.PlatformProgram, the angle programs of platforms A and B (see
+    prog_angle); in decoupled mode motor A adds the cancellation of the body roll to program A.
     ``bnd`` holds every interior time where the trajectory or a program changes
     segment, so that each quadrature piece is smooth.
 
@@ -396,6 +395,10 @@ def generate_truth(kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos
     over a sample: they are evaluated at the samples and interpolated linearly
     at the nodes (interpolation error ~1e-13 relative at 1 kHz).
     """
+    kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos0 = motion
+    pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
+    pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
+    att, vel, pos, enc, dth, dv = out
     euler = np.empty(3)
     erate = np.empty(3)
     V = np.empty(3)
