@@ -25,7 +25,7 @@ LAYERS = [
 ]
 RANK = {m: i for i, (_, mods) in enumerate(LAYERS) for m in mods}
 #: What the kernels may import beyond each other.
-KERNEL_IMPORTS = {"numpy", "numba", "math", "llvmlite"}
+KERNEL_IMPORTS = {"numpy", "numba", "math", "llvmlite", "collections"}   # collections: the records
 
 
 def _module(path: Path) -> tuple[str, tuple]:
