@@ -183,6 +183,9 @@ def test_python_entry_point_returns_the_ranking(noisy_design, tmp_path):
     ({"--budget-runs": "30"}, "--budget-runs"),                  # less than the first round
     ({"--max-accel-dps2": "0"}, "--max-accel-dps2"),
     ({"--trajectory": "nowhere"}, "--trajectory"),
+    ({"--imu": "no_such_imu.yaml"}, "--imu"),
+    ({"--trajectory": "ballistic", "--duration": "1000"}, "--duration"),    # beyond the flight
+    ({"--rate": "-5"}, "--rate"),
 ])
 def test_bad_input_is_one_line_naming_the_option(extra, field, tmp_path):
     argv = _design_args(tmp_path / "x", **{"--imu": "paper_table1", **extra})

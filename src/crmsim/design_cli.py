@@ -78,6 +78,9 @@ def add_parser(sub):
 
 def design_config(options: dict, *, rate_hz: float = 1000.0, seed: int = 0) -> dict:
     """A config with a design block from keyword options (the names of :data:`_OPTIONS`; None = default)."""
+    from .errors import check_range
+
+    rate_hz = check_range("rate_hz", rate_hz, 0.0, 1e5, lo_open=True, unit="Hz")
     block = {k: v for k, v in options.items() if k in _OPTIONS and v is not None}
     unknown = sorted(set(options) - set(_OPTIONS))
     if unknown:
@@ -86,13 +89,22 @@ def design_config(options: dict, *, rate_hz: float = 1000.0, seed: int = 0) -> d
             "timeseries_rate_hz": min(10.0, float(rate_hz) / 2), "design": block}
 
 
+#: Config fields (prefixes) that are not design.<key> but come from one option.
+_FIELD_OPTIONS = (("imu_models.design_imu", "imu"), ("imu", "imu"), ("studies.design.duration_s", "duration"),
+                  ("studies.design.rate_hz", "rate"), ("rate_hz", "rate"), ("seed", "seed"))
+
+
 def _cli_field(exc: ConfigError) -> ConfigError:
-    """A design-block error as the option that set it (design.budget_runs -> --budget-runs)."""
+    """A config error as the option that set it (design.budget_runs -> --budget-runs, imu -> --imu)."""
     head, _, rest = exc.field.partition(".")
-    if head != "design" or not rest:
-        return exc
-    key = rest.split(".")[0].split("[")[0]
-    name = {"trajectories": "trajectory", "duration_s": "duration"}.get(key, key)
+    if head == "design" and rest:
+        key = rest.split(".")[0].split("[")[0]
+        name = {"trajectories": "trajectory", "duration_s": "duration"}.get(key, key)
+    else:
+        name = next((opt for prefix, opt in _FIELD_OPTIONS if exc.field == prefix
+                     or exc.field.startswith(prefix + ".")), None)
+        if name is None:
+            return exc
     return ConfigError(f"--{name.replace('_', '-')}", exc.value, exc.allowed)
 
 
@@ -148,9 +160,9 @@ def run(args) -> int:
         opts["duration_s"] = {t: args.duration for t in args.trajectories}
     try:
         raw = design_config(opts, rate_hz=args.rate, seed=args.seed)
-        from . import config
+        from . import preflight
 
-        config.validate_config(raw)
+        preflight.study_plans(raw)         # every check before anything is written
     except ConfigError as exc:
         raise _cli_field(exc) from None
     rank = run_design(raw, args.out, args.threads)
