@@ -125,3 +125,13 @@ def test_bad_scheme_options_are_named(kwargs, field):
     with pytest.raises(ConfigError) as ei:
         platform.make_scheme(kind, **kwargs)
     assert ei.value.field == field
+
+
+def test_the_config_schema_lists_the_scheme_kinds_of_the_platform():
+    """One home for the scheme kinds (crmsim.platform.SCHEMES): the schema and the CLI agree with it."""
+    from crmsim import cli, config, platform
+
+    assert tuple(config.config_schema()["$defs"]["scheme"]["properties"]["scheme"]["enum"]) == platform.SCHEMES
+    sub = cli.build_parser()._subparsers._group_actions[0].choices["simulate"]
+    scheme = next(a for a in sub._actions if a.dest == "scheme")
+    assert list(scheme.choices) == [k for k in platform.SCHEMES if k != "custom"]   # custom: configs only

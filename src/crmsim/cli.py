@@ -15,6 +15,7 @@ import warnings
 from .api import prepare_run
 from .errors import ConfigError, CrmsimError, describe_oserror
 from .fileio import check_output_path
+from .platform import SCHEMES
 
 EXIT_USAGE = 2
 EXIT_IO = 1
@@ -33,18 +34,13 @@ def _float(field):
 
 
 def _k_value(s):
-    """K as a float or a fraction such as 1/2 or -1/3."""
+    """K as a float or a fraction such as 1/2 or -1/3 (crmsim.config.parse_k, as in a config file)."""
+    from .config import parse_k
+
     try:
-        if "/" in s:
-            p, q = s.split("/", 1)
-            v = float(p) / float(q)
-        else:
-            v = float(s)
-    except (ValueError, ZeroDivisionError):
-        raise argparse.ArgumentTypeError(f"k: got {s!r}; allowed: a finite number or a fraction p/q") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"k: got {s!r}; allowed: a finite number or a fraction p/q")
-    return v
+        return parse_k(s, "k")
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _add_simulate(sub):
@@ -61,7 +57,7 @@ def _add_simulate(sub):
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--trajectory", required=True,
                    help="built-in name (stationary, yaw_manoeuvre, accel_decel, ballistic) or a YAML file")
-    p.add_argument("--scheme", required=True, choices=["sins", "srm", "crm", "srm_reversing", "crm_reversing"],
+    p.add_argument("--scheme", required=True, choices=[k for k in SCHEMES if k != "custom"],
                    help="sins: platforms locked; srm: platform A only; crm: both platforms; *_reversing: the "
                         "platforms reverse every --reverse-every modulation periods")
     p.add_argument("--reverse-every", type=int, default=0, metavar="N",

@@ -65,7 +65,6 @@ def config_schema() -> dict:
     return parse_yaml(SCHEMA_PATH.read_text(encoding="utf-8"), "schema", SCHEMA_PATH)
 
 
-SCHEME_KINDS = tuple(config_schema()["$defs"]["scheme"]["properties"]["scheme"]["enum"])
 
 
 def parse_k(value, field="k") -> float:
