@@ -48,3 +48,19 @@ def tiny_study_copy(tiny_study, tmp_path):
     wd = tmp_path / "tiny_study"
     shutil.copytree(tiny_study, wd, symlinks=True)
     return wd
+
+
+@pytest.fixture(scope="session")
+def as_before_0_4():
+    """Rewrite a runs file (in place, or to ``dst``) as crmsim < 0.4 wrote it: IMU columns without units."""
+    import pyarrow.parquet as pq
+
+    old = {new: before for before, new in imu.UNITLESS_COLUMNS.items()}
+
+    def rewrite(src, dst=None):
+        table = pq.read_table(src)
+        dst = src if dst is None else dst
+        pq.write_table(table.rename_columns([old.get(c, c) for c in table.column_names]), dst)
+        return dst
+
+    return rewrite

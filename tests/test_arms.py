@@ -105,8 +105,8 @@ def test_constants_arm_has_the_draws_constants_bit_for_bit_and_no_noise(arms_stu
         assert (con[NOISE_COLUMNS].to_numpy(np.float64) == 0).all(), key
         assert (noi[IMU_COLUMNS].to_numpy(np.float64) == 0).all(), key
         np.testing.assert_array_equal(noi[NOISE_COLUMNS].to_numpy(np.float64), tot[NOISE_COLUMNS].to_numpy(np.float64))
-        assert tot.gyro_arw > 0 and tot.accel_vrw > 0
-        assert (tot.gyro_bi_sigma > 0) == (key[2] == "gm")
+        assert tot.gyro_arw_radrts > 0 and tot.accel_vrw_mpsrts > 0
+        assert (tot.gyro_bi_sigma_radps > 0) == (key[2] == "gm")
 
 
 def test_drawn_constants_are_those_of_the_draw_alone(arms_study):

@@ -150,6 +150,41 @@ def test_batch_cli_runs_resumes_and_splits(capsys, tmp_path):
     assert "studies.s.draws" in capsys.readouterr().err
 
 
+def test_batch_recomputes_a_chunk_of_crmsim_before_0_4_and_refuses_a_stray_one(capsys, tmp_path, as_before_0_4):
+    """A chunk file with IMU columns without units counts as absent (computed again, the same bytes); an old
+    file that no chunk of the plan rewrites is refused by one line naming it."""
+    import yaml
+
+    from crmsim import batch, batch_cli
+
+    cfgf = tmp_path / "c.yaml"
+    cfgf.write_text(yaml.safe_dump({
+        "seed": 2, "rate_hz": 200, "error_rate_hz": 20, "timeseries_rate_hz": 5, "chunk": {"run_samples": 200},
+        "studies": {"s": {"trajectories": ["stationary"], "duration_s": {"stationary": 1}, "draws": 2,
+                          "schemes": [{"scheme": "crm", "omega_r1_dps": [60], "k": [2]}]}}}))
+    out = tmp_path / "out"
+    assert cli.main(["batch", str(cfgf), "--out", str(out), "--threads", "1"]) == 0
+    capsys.readouterr()
+    study = out / "s"
+    chunks = sorted((study / "runs").rglob("*.parquet"))
+    before = {f: f.read_bytes() for f in chunks + [study / "runs.parquet"]}
+    as_before_0_4(chunks[0])
+    plan_df = batch.read_plan(study / "plan.parquet")
+    label = str(chunks[0].relative_to(study / "runs").with_suffix(""))
+    assert not batch_cli._current(chunks[0]) and batch_cli._current(chunks[1])
+    assert not batch_cli._holds(chunks[0], plan_df[plan_df.chunk == label])     # a sequential study's test
+    assert cli.main(["batch", str(cfgf), "--out", str(out), "--threads", "1"]) == 0
+    assert f"{len(chunks)} chunks; 1 chunks (1 runs) to compute" in capsys.readouterr().err
+    assert {f: f.read_bytes() for f in before} == before
+    stray = as_before_0_4(chunks[0], study / "runs" / "stray.parquet")
+    assert cli.main(["batch", str(cfgf), "--out", str(out), "--threads", "1"]) == 2
+    err = capsys.readouterr().err
+    last = err.strip().splitlines()[-1]                  # after the progress line
+    assert "Traceback" not in err and last.startswith("crmsim: error: runs: ") and str(stray) in last, err
+    assert ("runs written by crmsim < 0.4 (IMU columns without units: gyro_bias_x -> gyro_bias_x_radps, "
+            "gyro_sf_x -> gyro_sf_x_ratio, ...; docs/data.md §4); rerun the study to rewrite them") in last, last
+
+
 def test_simulate_reversing_scheme_and_encoders(capsys):
     base = ["simulate", "--trajectory", "stationary", "--omega-r1", "60", "--k", "2", "--duration", "12",
             "--imu", "paper_table1", "--json"]

@@ -59,3 +59,23 @@ def test_only_keeps_terms():
     s = imu.load_imu_spec("paper_table1").only("bias")
     assert not np.any(s.gyro.scale_factor) and not np.any(s.gyro.installation) and s.gyro.white == 0
     assert np.all(s.gyro.bias > 0)
+
+
+def test_result_columns_carry_their_si_units():
+    """ImuDraw.columns() names its SI values by crmsim.imu.COLUMN_UNITS, which the runs schema reads too."""
+    from crmsim import results
+
+    d = imu.draw_imu(imu.resolve_model({"spec": "paper_table1", "distribution": "normal"}), 4, 2)
+    cols = d.columns()
+    assert list(cols) == imu.IMU_COLUMNS + imu.NOISE_COLUMNS == results.IMU_COLUMNS + results.NOISE_COLUMNS
+    assert set(cols) <= set(results.RUNS_SCHEMA.names) and not set(imu.UNITLESS_COLUMNS) & set(results.RUNS_SCHEMA.names)
+    units_ = {"radps", "mps2", "ratio", "rad", "radrts", "mpsrts"}
+    assert all(c.rsplit("_", 1)[1] in units_ for c in cols)
+    assert cols["gyro_bias_y_radps"] == d.gyro_bias[1] and cols["accel_bias_z_mps2"] == d.accel_bias[2]
+    assert cols["gyro_sf_x_ratio"] == d.gyro_scale_factor[0] and cols["accel_sf_y_ratio"] == d.accel_scale_factor[1]
+    assert cols["gyro_mis_xy_rad"] == d.gyro_misalignment[0, 1] and cols["accel_mis_zx_rad"] == d.accel_misalignment[2, 0]
+    assert (cols["gyro_arw_radrts"], cols["accel_vrw_mpsrts"]) == (d.gyro_white, d.accel_white)
+    assert (cols["gyro_bi_sigma_radps"], cols["accel_bi_sigma_mps2"]) == (d.gyro_bias_instability,
+                                                                          d.accel_bias_instability)
+    assert len(imu.UNITLESS_COLUMNS) == len(cols) and imu.UNITLESS_COLUMNS["gyro_mis_yz"] == "gyro_mis_yz_rad"
+    assert imu.UNITLESS_COLUMNS["accel_vrw"] == "accel_vrw_mpsrts"

@@ -87,3 +87,36 @@ def test_interrupted_write_leaves_nothing_readable(study_dir, monkeypatch, tmp_p
 def test_schema_cast_rejects_missing_columns():
     with pytest.raises(ValueError, match="missing columns"):
         results.to_table(pd.DataFrame({"study": ["x"]}), results.RUNS_SCHEMA)
+
+
+def test_runs_of_crmsim_before_0_4_are_refused_naming_the_path_and_the_new_names(study_dir, tmp_path, as_before_0_4):
+    """A runs file whose IMU columns have no unit (crmsim < 0.4) would read as nulls: every reader refuses it."""
+    import pyarrow as pa
+
+    import crmsim
+    from crmsim import pipeline
+    from crmsim.errors import InputPathError
+
+    (tmp_path / "old").mkdir()
+    old_file = as_before_0_4(study_dir / "runs.parquet", tmp_path / "old" / "runs.parquet")
+    tiny = tmp_path / "tiny.parquet"                     # one old column is enough
+    pq.write_table(pa.table({"run_id": ["a"], "gyro_arw": [1e-5]}), tiny)
+    folder = tmp_path / "mixed" / "runs"                 # current chunks and one old chunk
+    for i, f in enumerate(sorted((study_dir / "runs").rglob("*.parquet"))):
+        (folder / f"c{i}").mkdir(parents=True)
+        (folder / f"c{i}" / f.name).write_bytes(f.read_bytes())
+    old_chunk = as_before_0_4(next(folder.rglob("*.parquet")))
+    for read, path, named, new in [
+            (results.load, old_file, old_file, "gyro_bias_x -> gyro_bias_x_radps"),
+            (results.read_runs_table, tiny, tiny, "gyro_arw -> gyro_arw_radrts"),
+            (results.load, folder, old_chunk, "gyro_bias_x -> gyro_bias_x_radps"),
+            (crmsim.load, folder.parent, old_chunk, "gyro_bias_x -> gyro_bias_x_radps"),
+            (crmsim.load, old_file.parent, old_file, "gyro_bias_x -> gyro_bias_x_radps"),
+            (pipeline.read_runs_files, [study_dir / "runs.parquet", old_file], old_file, "_radps")]:
+        with pytest.raises(InputPathError) as ei:
+            read(path)
+        msg = str(ei.value)
+        assert str(named) in msg and new in msg and "crmsim < 0.4" in msg and "rerun the study" in msg, msg
+        assert "\n" not in msg and ei.value.exit_code == 2
+    assert set(pq.read_schema(old_file).names) >= set(crmsim.imu.UNITLESS_COLUMNS)
+    assert results.outdated_format(study_dir / "runs.parquet") is None

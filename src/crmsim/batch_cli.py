@@ -3,7 +3,8 @@
 Writes, per study, ``<out>/<study>/plan.parquet``, one ``runs/<chunk>.parquet``
 and ``timeseries/<chunk>.parquet`` per chunk (``trajectory~T/imu~M/omega_r1~W/block~B``), and the consolidated
 ``<out>/<study>/runs.parquet`` once every chunk of the study is present.
-Chunks whose file already exists are skipped (an interrupted batch resumes).
+Chunks whose file already exists are skipped (an interrupted batch resumes), unless the file is of
+crmsim < 0.4 (IMU columns without units): such a chunk is computed again.
 
 A sequential study (``sequential: {block, max_draws}``, crmsim.sequential) runs in
 rounds, as the workflow does: the chunks of round r (labels ``round~RRR/...``), then
@@ -101,7 +102,7 @@ def run(args) -> int:
     if args.chunk is not None:
         i, n = args.chunk
         jobs = [j for k, j in enumerate(jobs) if k % n == i - 1]
-    todo = [(s, c) for s, c in jobs if args.force or not chunk_path(out / s, c).exists()]
+    todo = [(s, c) for s, c in jobs if args.force or not _current(chunk_path(out / s, c))]
     total = int(sum((fixed[s].chunk == c).sum() for s, c in todo))
     if fixed or not seq_plans:
         print(f"crmsim batch: {n_runs} runs in {n_chunks} chunks; {len(todo)} chunks ({total} runs) to compute",
@@ -112,7 +113,7 @@ def run(args) -> int:
             opts = batch.options_from_config(cfg, threads=args.threads, models=sorted(set(rows.imu_model)))
             batch.run_chunk_to_files(fixed[study], c, opts, out / study, progress=bar.update)
     for study, p in fixed.items():
-        if all(chunk_path(out / study, c).exists() for c in p.chunk.unique()):
+        if all(_current(chunk_path(out / study, c)) for c in p.chunk.unique()):
             path = consolidate(out / study)
             print(f"{study}: {len(p)} runs -> {path}", file=sys.stderr)
     for study, p in seq_plans.items():
@@ -120,13 +121,32 @@ def run(args) -> int:
     return 0
 
 
-def _holds(path: Path, rows) -> bool:
-    """Whether a chunk file exists and holds exactly the runs of ``rows`` (run_id), readable."""
-    import pyarrow.parquet as pq
+def _current(path: Path) -> bool:
+    """Whether a chunk file exists in the current results format: a chunk of an older one (crmsim < 0.4, IMU
+    columns without units) counts as absent and is computed again (a file that cannot be read is left to the
+    reader)."""
+    from .results import outdated_format
 
     if not path.exists():
         return False
     try:
+        return outdated_format(path) is None
+    except (OSError, ValueError):
+        return True
+
+
+def _holds(path: Path, rows) -> bool:
+    """Whether a chunk file exists and holds exactly the runs of ``rows`` (run_id), readable and in the
+    current results format (a chunk of crmsim < 0.4 is computed again)."""
+    import pyarrow.parquet as pq
+
+    from .results import outdated_format
+
+    if not path.exists():
+        return False
+    try:
+        if outdated_format(path) is not None:
+            return False
         ids = pq.read_table(path, columns=["run_id"]).column("run_id").to_pylist()
     except (OSError, ValueError):
         return False

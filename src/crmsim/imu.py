@@ -256,6 +256,46 @@ def encoder_noise_seed(study_seed: int, draw: int) -> np.ndarray:
     return draw_seed_sequence(study_seed, draw, _TAG_ENCODER).generate_state(_RNG_WORDS, np.uint64)
 
 
+#: The one place the results' IMU columns are named: (stem, SI unit suffix, ImuDraw field, shape), in column
+#: order; a column is ``<stem>_<entry>_<unit>``, the entry an axis of a vector (``gyro_bias_x_radps``) or an
+#: off-diagonal (row, column) entry of a misalignment matrix N (``gyro_mis_xy_rad``), none for a scalar
+#: (``gyro_arw_radrts``).  Units: radps rad/s, mps2 m/s^2, ratio dimensionless, rad radians (small angles),
+#: radrts rad/sqrt(s), mpsrts m/s/sqrt(s).  The first six rows are the drawn constants (IMU_COLUMNS), the
+#: last four the noise levels a run used (NOISE_COLUMNS).
+COLUMN_UNITS = (
+    ("gyro_bias", "radps", "gyro_bias", "vector"),
+    ("gyro_sf", "ratio", "gyro_scale_factor", "vector"),
+    ("accel_bias", "mps2", "accel_bias", "vector"),
+    ("accel_sf", "ratio", "accel_scale_factor", "vector"),
+    ("gyro_mis", "rad", "gyro_misalignment", "off_diagonal"),
+    ("accel_mis", "rad", "accel_misalignment", "off_diagonal"),
+    ("gyro_arw", "radrts", "gyro_white", "scalar"),
+    ("accel_vrw", "mpsrts", "accel_white", "scalar"),
+    ("gyro_bi_sigma", "radps", "gyro_bias_instability", "scalar"),
+    ("accel_bi_sigma", "mps2", "accel_bias_instability", "scalar"),
+)
+_ENTRIES = {     # shape -> (name part, index into the value) of each column
+    "vector": [(f"_{a}", i) for i, a in enumerate(AXES)],
+    "off_diagonal": [(f"_{a}{b}", (i, j)) for i, a in enumerate(AXES) for j, b in enumerate(AXES) if i != j],
+    "scalar": [("", ())],
+}
+
+
+def _columns(rows, units: bool = True) -> list[tuple[str, str, object]]:
+    """(name, ImuDraw field, index into its value) of each column of some COLUMN_UNITS rows (``units=False``:
+    the names of crmsim < 0.4, which had no unit)."""
+    return [(f"{stem}{part}" + (f"_{unit}" if units else ""), attr, index)
+            for stem, unit, attr, shape in rows for part, index in _ENTRIES[shape]]
+
+
+#: The drawn constant errors (SI, S2 axes) and the noise levels of a run, as results columns.
+IMU_COLUMNS = [name for name, _, _ in _columns(COLUMN_UNITS[:6])]
+NOISE_COLUMNS = [name for name, _, _ in _columns(COLUMN_UNITS[6:])]
+#: Name in a runs file of crmsim < 0.4 -> the name since 0.4.0.
+UNITLESS_COLUMNS = {old: new for (old, _, _), new in zip(_columns(COLUMN_UNITS, units=False),
+                                                          IMU_COLUMNS + NOISE_COLUMNS)}
+
+
 @dataclass(frozen=True)
 class ImuDraw:
     """One realisation of an IMU's constant errors (SI, S2 axes) plus its noise seed."""
@@ -284,21 +324,9 @@ class ImuDraw:
         return np.eye(3) + np.diag(self.accel_scale_factor) + self.accel_misalignment
 
     def columns(self) -> dict:
-        """The drawn constants, then the noise levels used, as flat SI columns for the results table
-        (crmsim.results.IMU_COLUMNS, NOISE_COLUMNS)."""
-        out = {}
-        for name, vec in (("gyro_bias", self.gyro_bias), ("gyro_sf", self.gyro_scale_factor),
-                          ("accel_bias", self.accel_bias), ("accel_sf", self.accel_scale_factor)):
-            for a, v in zip(AXES, vec):
-                out[f"{name}_{a}"] = float(v)
-        for name, m in (("gyro_mis", self.gyro_misalignment), ("accel_mis", self.accel_misalignment)):
-            for i, a in enumerate(AXES):
-                for j, b in enumerate(AXES):
-                    if i != j:
-                        out[f"{name}_{a}{b}"] = float(m[i, j])
-        out.update(gyro_arw=float(self.gyro_white), accel_vrw=float(self.accel_white),
-                   gyro_bi_sigma=float(self.gyro_bias_instability), accel_bi_sigma=float(self.accel_bias_instability))
-        return out
+        """The drawn constants, then the noise levels used, as flat SI columns for the results table, named
+        by COLUMN_UNITS (IMU_COLUMNS, then NOISE_COLUMNS)."""
+        return {name: float(np.asarray(getattr(self, attr))[index]) for name, attr, index in _columns(COLUMN_UNITS)}
 
 
 def draw_imu(spec: ImuSpec, study_seed: int, draw: int) -> ImuDraw:

@@ -14,24 +14,18 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from . import __version__, metrics, units
+from . import __version__, imu, metrics, units
+from .errors import InputPathError
 from .fileio import atomic_write
-from .imu import AXES
 
 # ----------------------------------------------------------------------------- schema
 
 _DICT = pa.dictionary(pa.int32(), pa.string())
 
-#: IMU error columns of a draw (SI: rad/s, m/s^2, dimensionless), as ImuDraw.columns() names them.
-IMU_COLUMNS = (
-    [f"gyro_bias_{a}" for a in AXES] + [f"gyro_sf_{a}" for a in AXES]
-    + [f"accel_bias_{a}" for a in AXES] + [f"accel_sf_{a}" for a in AXES]
-    + [f"gyro_mis_{a}{b}" for a in AXES for b in AXES if a != b]
-    + [f"accel_mis_{a}{b}" for a in AXES for b in AXES if a != b]
-)
-#: Noise levels a run used (the spec's, not drawn): white noise (gyro rad/sqrt(s), accel m/s/sqrt(s)) and
-#: the Gauss-Markov bias-instability sigma (rad/s, m/s^2); all zero when the run has no noise.
-NOISE_COLUMNS = ["gyro_arw", "accel_vrw", "gyro_bi_sigma", "accel_bi_sigma"]
+#: The draw's IMU error columns (SI, named with their units: gyro_bias_x_radps ...) and the noise levels a run
+#: used (all zero when the run has no noise); named in one place, crmsim.imu.COLUMN_UNITS.
+IMU_COLUMNS = imu.IMU_COLUMNS
+NOISE_COLUMNS = imu.NOISE_COLUMNS
 
 PLAN_FIELDS = [
     pa.field("study", _DICT), pa.field("trajectory", _DICT), pa.field("scheme", _DICT),
@@ -53,6 +47,16 @@ RUNS_SCHEMA = pa.schema(
     + [pa.field("status", _DICT), pa.field("t_stop_s", pa.float64()), pa.field("samples", pa.int64()),
        pa.field("config_digest", _DICT), pa.field("crmsim_version", _DICT)]
 )
+
+
+def schema_digest(schema: pa.Schema) -> str:
+    """16 hex digits naming a schema's columns and their types.  The workflow's simulate jobs carry the
+    runs schema's as a param: a changed schema reruns them instead of leaving old chunk files to aggregate."""
+    import hashlib
+
+    text = json.dumps([[f.name, str(f.type)] for f in schema])
+    return hashlib.blake2b(text.encode(), digest_size=8).hexdigest()
+
 
 #: Decimated error time series of selected runs (float32 values).
 TIMESERIES_SCHEMA = pa.schema(
@@ -179,11 +183,34 @@ def write_timeseries_table(df: pd.DataFrame, path):
     write_table_atomic(to_table(df, TIMESERIES_SCHEMA), path)
 
 
+def outdated_format(path) -> str | None:
+    """Why a runs file is of an older results format than this crmsim writes (one line, ending in what to
+    do), or None for a file of the current format.  Formats told apart: crmsim < 0.4, whose IMU columns had
+    no units (crmsim.imu.UNITLESS_COLUMNS)."""
+    old = [c for c in pq.read_schema(path).names if c in imu.UNITLESS_COLUMNS]
+    if not old:
+        return None
+    by_unit = {}                                         # the first old column of each unit, as examples
+    for c in old:
+        by_unit.setdefault(imu.UNITLESS_COLUMNS[c].rsplit("_", 1)[1], c)
+    renamed = ", ".join(f"{c} -> {imu.UNITLESS_COLUMNS[c]}" for c in list(by_unit.values())[:2])
+    return (f"runs written by crmsim < 0.4 (IMU columns without units: {renamed}, ...; docs/data.md §4); "
+            "rerun the study to rewrite them")
+
+
+def check_runs_format(path):
+    """Refuse a runs file of an older format (InputPathError naming the path and what its columns became):
+    read through RUNS_SCHEMA, its renamed columns would silently be nulls."""
+    cause = outdated_format(path)
+    if cause is not None:
+        raise InputPathError("runs", path, cause)
+
+
 def read_runs_table(path) -> pa.Table:
     """A consolidated file or a folder of chunk files, cast to RUNS_SCHEMA.
 
     Files whose names start with '.' or '_' (temporary files of an interrupted
-    write) are never read.
+    write) are never read; a file of crmsim < 0.4 is refused (check_runs_format).
     """
     import pyarrow.dataset as ds
 
@@ -192,8 +219,11 @@ def read_runs_table(path) -> pa.Table:
         files = sorted(str(f) for f in p.rglob("*.parquet") if not f.name.startswith((".", "_")))
         if not files:
             return RUNS_SCHEMA.empty_table()
+        for f in files:
+            check_runs_format(f)
         dataset = ds.dataset(files, format="parquet", schema=RUNS_SCHEMA)
         return dataset.to_table()
+    check_runs_format(p)
     return pq.read_table(p, schema=RUNS_SCHEMA)
 
 

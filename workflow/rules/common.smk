@@ -8,6 +8,7 @@ from snakemake.utils import update_config
 from crmsim import batch as _batch
 from crmsim import pipeline as _pipeline
 from crmsim import preflight as _preflight
+from crmsim import results as _results
 from crmsim import sequential as _sequential
 from crmsim.errors import ConfigError as _ConfigError
 from crmsim.fileio import load_yaml_mapping as _load_yaml_mapping
@@ -163,6 +164,12 @@ def chunk_imu_models(wildcards):
 
 def run_options(wildcards):
     return _canonical(_batch.run_options(CONFIG))
+
+
+def runs_schema(wildcards):
+    """The runs schema's digest: a chunk file of another schema (crmsim < 0.4: IMU columns without units) is
+    rewritten, not aggregated (Snakemake reruns a job whose params changed)."""
+    return _results.schema_digest(_results.RUNS_SCHEMA)
 
 
 def study_config(wildcards):

@@ -52,6 +52,7 @@ rule simulate:
         rows=chunk_rows,
         imu_models=chunk_imu_models,
         options=run_options,
+        runs_schema=runs_schema,
     script:
         "../scripts/simulate.py"
 
