@@ -222,6 +222,30 @@ def lane_normals6(W, U, row):
         W[(row + 4) * L + j], W[(row + 5) * L + j] = normal_pair_from_words(w4, w5)
 
 
+# The four places navigate_tile draws normals, each its own compiled function (not inlined: one copy of
+# the generator per call site inside navigate_tile made it the largest part of the kernel's compile).
+# Each takes only the uint64 view and derives the float view from it, so the compiler still sees one
+# object and constant rows, and vectorises the lane loop as before.
+@njit(fastmath={"contract"})
+def _normals_white_1(U):
+    lane_normals6(U.view(np.float64), U, R_Z)
+
+
+@njit(fastmath={"contract"})
+def _normals_gm_1(U):
+    lane_normals6(U.view(np.float64), U, R_Z + 6)
+
+
+@njit(fastmath={"contract"})
+def _normals_white_2(U):
+    lane_normals6(U.view(np.float64), U, R_Z + Z_PER_SAMPLE)
+
+
+@njit(fastmath={"contract"})
+def _normals_gm_2(U):
+    lane_normals6(U.view(np.float64), U, R_Z + Z_PER_SAMPLE + 6)
+
+
 @njit(inline="always")
 def _stat_update(W, q, j, act, first):
     """Fold error q of lane j into its statistics (if the lane is active); 1.0 if the error is not finite."""
@@ -419,13 +443,13 @@ def navigate_tile(truth, draws, settings, out, ET, lane_draw):
         # (constant rows at every call: a runtime row would hide from the compiler that the
         # normals' rows never overlap the generator state, and the loop would stay scalar)
         if has_white:
-            lane_normals6(W, U, R_Z)
+            _normals_white_1(U)
         if has_gm:
-            lane_normals6(W, U, R_Z + 6)
+            _normals_gm_1(U)
         if two and has_white:
-            lane_normals6(W, U, R_Z + Z_PER_SAMPLE)
+            _normals_white_2(U)
         if two and has_gm:
-            lane_normals6(W, U, R_Z + Z_PER_SAMPLE + 6)
+            _normals_gm_2(U)
         # ideal increments of the epoch, shared by all lanes
         d1x, d1y, d1z = dth[k, 0], dth[k, 1], dth[k, 2]
         u1x, u1y, u1z = dv[k, 0], dv[k, 1], dv[k, 2]
