@@ -1,6 +1,5 @@
 # Configuration check and the named input functions every rule uses (no lambdas in rules).
 
-import json
 import sys
 
 from snakemake.utils import update_config
@@ -12,6 +11,7 @@ from crmsim import results as _results
 from crmsim import sequential as _sequential
 from crmsim.errors import ConfigError as _ConfigError
 from crmsim.fileio import load_yaml_mapping as _load_yaml_mapping
+from crmsim.report import canonical_json as _canonical_json
 
 
 def _strict_config():
@@ -153,7 +153,7 @@ def chunk_rows(wildcards):
 
 def _canonical(value):
     """Params as canonical JSON text: key order in a YAML file must not trigger reruns."""
-    return json.dumps(value, sort_keys=True)
+    return _canonical_json(value)
 
 
 def chunk_imu_models(wildcards):
@@ -176,7 +176,15 @@ def study_config(wildcards):
     """What the plan of one study depends on (its block, the IMU models it uses, the shared options; the
     error and time-series rates only because validation checks them against rate_hz)."""
     st = CONFIG["studies"][wildcards.study]
-    keys = ("seed", "rate_hz", "earth", "spin", "chunk", "error_rate_hz", "timeseries_rate_hz")
+    keys = (
+        "seed",
+        "rate_hz",
+        "earth",
+        "spin",
+        "chunk",
+        "error_rate_hz",
+        "timeseries_rate_hz",
+    )
     models = st.get("imu_models", list(CONFIG["imu_models"])[:1])
     return _canonical(
         {
@@ -239,10 +247,7 @@ def beyond_inputs(wildcards):
 
 
 def beyond_config(wildcards):
-    return json.dumps(
-        {"studies": {s: CONFIG["studies"][s] for s in beyond_studies()}},
-        sort_keys=True,
-    )
+    return _canonical({"studies": {s: CONFIG["studies"][s] for s in beyond_studies()}})
 
 
 def beyond_targets(wildcards):
