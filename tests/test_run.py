@@ -134,8 +134,8 @@ def test_same_draw_same_realisation_across_schemes_and_trajectories():
         t = run.build_truth(trajectory.load_trajectory(name), platform.make_scheme(kind, 60, k=k), 1000.0, 2.0)
         d = imu.draw_imu(spec, 11, 5)
         mdth, mdv = run.measured_increments(t, d)
-        noise_g = mdth - t.dth @ d.gyro_matrix().T - d.gyro_bias * t.h
-        noise_a = mdv - t.dv @ d.accel_matrix().T - d.accel_bias * t.h
+        noise_g = mdth - t.dth @ d.gyro_sensor_matrix().T - d.gyro_bias * t.h
+        noise_a = mdv - t.dv @ d.accel_sensor_matrix().T - d.accel_bias * t.h
         noises.append((d.columns(), noise_g, noise_a))
     for cols, ng, na in noises[1:]:
         assert cols == noises[0][0]

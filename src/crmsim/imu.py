@@ -316,11 +316,13 @@ class ImuDraw:
     noise_seed: np.ndarray
     seed_study: int = 0
 
-    def gyro_matrix(self) -> np.ndarray:
-        """M_g = I + diag(scale factor) + N (reading = M_g @ true + bias)."""
+    def gyro_sensor_matrix(self) -> np.ndarray:
+        """M_g = I + diag(scale factor) + N: reading = M_g @ true + bias (S2 axes).  Not the error matrix
+        diag + N that crmsim.theory's SensorErrors.gyro_matrix holds: this one includes the identity."""
         return np.eye(3) + np.diag(self.gyro_scale_factor) + self.gyro_misalignment
 
-    def accel_matrix(self) -> np.ndarray:
+    def accel_sensor_matrix(self) -> np.ndarray:
+        """M_a = I + diag(scale factor) + N: reading = M_a @ true + bias (S2 axes)."""
         return np.eye(3) + np.diag(self.accel_scale_factor) + self.accel_misalignment
 
     def columns(self) -> dict:

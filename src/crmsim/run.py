@@ -327,8 +327,8 @@ def navigate_draws(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz: 
     check_update_angle(truth)
     D = len(draws)
     h = truth.h
-    Mg = np.stack([d.gyro_matrix() for d in draws])
-    Ma = np.stack([d.accel_matrix() for d in draws])
+    Mg = np.stack([d.gyro_sensor_matrix() for d in draws])
+    Ma = np.stack([d.accel_sensor_matrix() for d in draws])
     bg = np.stack([d.gyro_bias for d in draws])
     ba = np.stack([d.accel_bias for d in draws])
     ep = np.stack([error_params(d, h) for d in draws])
@@ -385,8 +385,8 @@ def measured_increments(truth: Truth, draw: ImuDraw):
     """The corrupted increments exactly as ``navigate_draw`` sees them (same noise stream)."""
     out_dth = np.zeros_like(truth.dth)
     out_dv = np.zeros_like(truth.dv)
-    kins.measure_increments(truth.dth, truth.dv, truth.h, draw.gyro_matrix(), draw.gyro_bias,
-                            draw.accel_matrix(), draw.accel_bias, error_params(draw, truth.h),
+    kins.measure_increments(truth.dth, truth.dv, truth.h, draw.gyro_sensor_matrix(), draw.gyro_bias,
+                            draw.accel_sensor_matrix(), draw.accel_bias, error_params(draw, truth.h),
                             draw.noise_seed.copy(), out_dth, out_dv)
     return out_dth, out_dv
 

@@ -104,7 +104,7 @@ def _scalar_reference(truth, draw, bound=run.DEFAULT_DIVERGENCE_M, ts_every=0):
     status, t_stop, n_ts = kins.navigate(
         truth.dth, truth.dv, truth.att, truth.vel, truth.pos, truth.enc, truth.enc, truth.h,
         earth.model_flag(truth.earth),
-        draw.gyro_matrix(), draw.gyro_bias, draw.accel_matrix(), draw.accel_bias, run.error_params(draw, truth.h),
+        draw.gyro_sensor_matrix(), draw.gyro_bias, draw.accel_sensor_matrix(), draw.accel_bias, run.error_params(draw, truth.h),
         draw.noise_seed.copy(), run.encoder_model(truth.scheme), run.encoder_seed(draw), float(bound),
         run.error_every(truth.rate_hz, run.DEFAULT_ERROR_RATE_HZ), ts_every, ts_t, ts_e, stats)
     return stats, status, t_stop, ts_t[:n_ts], ts_e[:n_ts]
