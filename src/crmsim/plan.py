@@ -37,12 +37,15 @@ def imu_model_digest(model: dict) -> str:
     """Digest of an IMU model's content (the spec's SI values and the distribution)."""
     from .imu import resolve_model
 
+    from dataclasses import fields
+
     spec = resolve_model(model)
     parts = [spec.distribution]
+    # every field of each triad, in declaration order: a new error term is part of the digest by itself
     for t in (spec.gyro, spec.accel):
-        parts += [list(map(float, t.bias)), list(map(float, t.scale_factor)), list(map(float, t.installation)),
-                  None if t.nonorthogonality is None else np.asarray(t.nonorthogonality).tolist(),
-                  t.white, t.bias_instability, t.bias_corr_time]
+        for f in fields(t):
+            v = getattr(t, f.name)
+            parts.append(None if v is None else np.asarray(v, dtype=float).tolist())
     return hashlib.blake2b(json.dumps(parts).encode(), digest_size=6).hexdigest()
 
 
