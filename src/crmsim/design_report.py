@@ -123,7 +123,9 @@ def build_html(cfg: dict, decision: dict, ranking: pd.DataFrame, candidates: pd.
     parts.append("<h2>2. Ranking</h2>")
     parts.append(_figure(design_plots.plot_ranking(ranking, label), figures_dir / "design_ranking",
                          f"Mean {label} with its two-sided {100 * (1 - spec.alpha):g} % confidence interval; filled: "
-                         "the selected set."))
+                         "the selected set. Each interval is of one mean alone: the selection compares paired "
+                         "differences (the same IMU draws in every candidate), which are far tighter, so "
+                         "overlapping intervals do not mean the candidates are indistinguishable."))
     parts.append(html_table(ranking.head(40), RANKING_COLUMNS_SHOWN, left=("candidate", "state")))
     parts.append("<p>p_best: share of 2,000 paired bootstrap resamples of the draws in which the candidate has the "
                  "smallest mean. rank_worst / rank_mean: rank by the worst flight / the mean over the flights. "
