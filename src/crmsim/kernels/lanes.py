@@ -753,28 +753,17 @@ def navigate_tile(truth, draws, settings, out, ET, lane_draw):
                     NTS[j] += 1
         if not err_due:
             continue
-        # statistics, branch-free and with constant rows (one call per quantity), so that the lane
-        # loop is vectorised like the others
+        # statistics, branch-free: one pass per quantity over the lanes (a loop of constant trip count
+        # that LLVM unrolls, so each pass sees constant rows and is vectorised like the other lane loops)
         for j in range(nl):
             act = W[R_ACT * L + j] != 0.0
-            first = W[R_NERR * L + j] == 0.0
             W[R_NERR * L + j] += 1.0 if act else 0.0
-            n_bad = _stat_update(W, 0, j, act, first)
-            n_bad += _stat_update(W, 1, j, act, first)
-            n_bad += _stat_update(W, 2, j, act, first)
-            n_bad += _stat_update(W, 3, j, act, first)
-            n_bad += _stat_update(W, 4, j, act, first)
-            n_bad += _stat_update(W, 5, j, act, first)
-            n_bad += _stat_update(W, 6, j, act, first)
-            n_bad += _stat_update(W, 7, j, act, first)
-            n_bad += _stat_update(W, 8, j, act, first)
-            n_bad += _stat_update(W, 9, j, act, first)
-            n_bad += _stat_update(W, 10, j, act, first)
-            n_bad += _stat_update(W, 11, j, act, first)
-            n_bad += _stat_update(W, 12, j, act, first)
-            n_bad += _stat_update(W, 13, j, act, first)
-            n_bad += _stat_update(W, 14, j, act, first)
-            W[R_BAD * L + j] = n_bad
+            W[R_BAD * L + j] = 0.0
+        for q in range(NQ):
+            for j in range(nl):
+                act = W[R_ACT * L + j] != 0.0
+                first = W[R_NERR * L + j] == 1.0
+                W[R_BAD * L + j] += _stat_update(W, q, j, act, first)
         n_active = 0         # an integer count: a float sum across lanes would need reassociation
         for j in range(nl):
             act = W[R_ACT * L + j] != 0.0
