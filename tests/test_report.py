@@ -286,6 +286,22 @@ def test_a_failing_caption_stops_the_report_with_the_figure_named(built, tables,
         report.figure_caption({**spec, "kind": "unknown_kind"}, studies, tables)
 
 
+def test_one_registry_entry_per_figure_kind(studies, built):
+    """Every kind is one FigureKind record: plan, drawing, title, caption writer and its --report entry."""
+    assert report.FIGURE_KINDS == tuple(report.FIGURES) and len(report.FIGURE_KINDS) == 6
+    for name, kind in report.FIGURES.items():
+        assert kind.name == name and kind.title and kind.category == "Figures" and kind.subcategory
+        assert kind.report_caption.endswith("\n") and len(kind.report_caption) > 100, name
+        assert all(callable(f) for f in (kind.plan, kind.draw, kind.caption)), name
+    spec = next(f for f in built["plan"] if f["kind"] == "median_heatmap")
+    assert report.figure_title(spec) == "Median over (K, ω_r1): bias_only"
+    assert report.figure_title({"kind": "error_envelopes", "imu_model": "table1"}) == "SINS, SRM and CRM error envelopes"
+    with pytest.raises(ValueError, match="registered twice"):
+        report.register(report.FIGURES["median_heatmap"])
+    with pytest.raises(ValueError, match="unknown kind"):
+        report.make_figure({**spec, "kind": "unknown_kind"}, studies)
+
+
 # =============================================================================== HTML
 
 
@@ -404,6 +420,26 @@ def test_analysis_files_wiring(studies):
     assert files.report_params(None) == files.report_params(None)
     other = report.AnalysisFiles({**CONFIG, "studies": {"reversal": {}}}, {"reversal": studies["k_sweep"]}, "reports/x")
     assert other.studies == [] and other.targets(None) == [] and other.figures == []
+
+
+def test_figure_outputs_come_from_the_registry(studies, tmp_path):
+    """The figures rule's outputs: one report()-marked PNG list per kind, its caption text written to a file."""
+    files = report.AnalysisFiles(CONFIG, studies, "reports/unit")
+
+    def fake_report(value, caption=None, category=None, subcategory=None):
+        return {"files": value, "caption": caption, "category": category, "subcategory": subcategory}
+
+    outputs = files.figure_outputs(fake_report, caption_dir=str(tmp_path / "captions"))
+    assert list(outputs) == list(report.FIGURE_KINDS)
+    for name, out in outputs.items():
+        kind = report.FIGURES[name]
+        assert out["files"] == files.figure_files(name, "png") and out["files"]
+        assert (out["category"], out["subcategory"]) == (kind.category, kind.subcategory)
+        assert out["caption"] == str(tmp_path / "captions" / f"{name}.rst")
+        assert (tmp_path / "captions" / f"{name}.rst").read_text(encoding="utf-8") == kind.report_caption
+    mtime = (tmp_path / "captions" / "median_heatmap.rst").stat().st_mtime_ns
+    files.figure_outputs(fake_report, caption_dir=str(tmp_path / "captions"))     # unchanged text: not rewritten
+    assert (tmp_path / "captions" / "median_heatmap.rst").stat().st_mtime_ns == mtime
 
 
 def test_theory_rms_columns_beside_the_simulated_rms(studies, tables):

@@ -28,46 +28,13 @@ rule stats:
         "../scripts/stats.py"
 
 
+# One PNG output per figure kind, each marked for --report, from the registry crmsim.report.figures.FIGURES
+# (a new kind needs no change here).
 rule figures:
     input:
         unpack(ANALYSIS.figures_inputs),
     output:
-        error_distribution=report(
-            ANALYSIS.figure_files("error_distribution", "png"),
-            caption="../report/error_distribution.rst",
-            category="Figures",
-            subcategory="K sweep",
-        ),
-        median_heatmap=report(
-            ANALYSIS.figure_files("median_heatmap", "png"),
-            caption="../report/median_heatmap.rst",
-            category="Figures",
-            subcategory="K sweep",
-        ),
-        best_k_probability=report(
-            ANALYSIS.figure_files("best_k_probability", "png"),
-            caption="../report/best_k_probability.rst",
-            category="Figures",
-            subcategory="K sweep",
-        ),
-        theory_vs_simulation=report(
-            ANALYSIS.figure_files("theory_vs_simulation", "png"),
-            caption="../report/theory_vs_simulation.rst",
-            category="Figures",
-            subcategory="Theory",
-        ),
-        rate_dependence=report(
-            ANALYSIS.figure_files("rate_dependence", "png"),
-            caption="../report/rate_dependence.rst",
-            category="Figures",
-            subcategory="Same K",
-        ),
-        error_envelopes=report(
-            ANALYSIS.figure_files("error_envelopes", "png"),
-            caption="../report/error_envelopes.rst",
-            category="Figures",
-            subcategory="Paper schemes",
-        ),
+        **ANALYSIS.figure_outputs(report),
         pdf=ANALYSIS.figure_files(None, "pdf"),
     log:
         "logs/figures.log",

@@ -27,9 +27,10 @@ The modules, one job each (this package only re-exports their public names, so
 
 * :mod:`.roles`: study roles, comparison labels, table names, shared column tests;
 * :mod:`.analysis`: the statistics tables (what the workflow's stats step calls);
-* :mod:`.figures`: the figure plan and drawing the figures;
+* :mod:`.figures`: the figure kinds, one registry entry each (plan, drawing, title, caption, Snakemake
+  report entry), and the functions that use them;
 * :mod:`.formatting`: numbers, K, p-values and intervals as text;
-* :mod:`.captions`: figure titles and numeric captions;
+* :mod:`.captions`: what the numeric captions share (:class:`CaptionError`, selections);
 * :mod:`.claims`: the plain-language answers to the claims;
 * :mod:`.tables`: the verdict and Table 7 tables as template rows;
 * :mod:`.provenance`: package versions, study set-up, diverged runs;
@@ -51,9 +52,10 @@ from ..table7 import PAPER_TABLE7, TABLE7_SCHEMES
 from .analysis import (RMS_COLUMNS, analyse_studies, ballistic_table, imu_specs, k_statistics, paper_pairs,
                        rate_statistics, rms_comparison, select_pairs, sort_verdicts, stationary_runs,
                        theory_comparison)
-from .captions import CaptionError, figure_caption, figure_title
+from .captions import CaptionError
 from .claims import VERDICT_LEVELS, answer_class, claim_statements, verdict_counts
-from .figures import FIGURE_KINDS, figure_plan, figure_stems, make_figure, write_figures
+from .figures import (FIGURE_KINDS, FIGURES, FigureData, FigureKind, figure_caption, figure_plan, figure_stems,
+                      figure_title, make_figure, register, write_figures)
 from .files import read_tables, write_report
 from .formatting import MEASURE_SHORT, ci_text, k_text, num, p_text
 from .html import (CSS_FILE, FIGURE_DPI, LANDSCAPE_TEXT_WIDTH_IN, TEMPLATE, TEMPLATE_DIR, WIDE_FIGURE_IN, build_html,
@@ -73,8 +75,8 @@ __all__ = [
     "RMS_COLUMNS", "analyse_studies", "ballistic_table", "imu_specs", "k_statistics", "paper_pairs",
     "rate_statistics", "rms_comparison", "select_pairs", "sort_verdicts", "stationary_runs", "theory_comparison",
     # figures and captions
-    "FIGURE_KINDS", "figure_plan", "figure_stems", "make_figure", "write_figures",
-    "CaptionError", "figure_caption", "figure_title",
+    "FIGURE_KINDS", "FIGURES", "FigureData", "FigureKind", "figure_plan", "figure_stems", "make_figure", "register",
+    "write_figures", "CaptionError", "figure_caption", "figure_title",
     # text
     "MEASURE_SHORT", "ci_text", "k_text", "num", "p_text",
     "VERDICT_LEVELS", "answer_class", "claim_statements", "verdict_counts",

@@ -14,8 +14,8 @@ import pandas as pd
 
 from .. import stats
 from ..table7 import TABLE7_SCHEMES
-from .captions import figure_caption, figure_title
 from .claims import VERDICT_LEVELS, claim_statements, verdict_counts
+from .figures import figure_caption, figure_title
 from .formatting import num
 from .provenance import _setup_config, diverged_runs, package_versions, study_setup
 from .roles import COMPARISONS, K_STUDY, MAIN_MEASURE, PAPER_STUDY, RATE_STUDY, STATS_TABLES

@@ -8,7 +8,7 @@ from typing import Mapping
 import pandas as pd
 
 from .. import stats
-from .figures import figure_plan, figure_stems
+from .figures import FIGURES, figure_plan, figure_stems, report_caption_file
 from .roles import K_STUDY, PAPER_STUDY, RATE_STUDY, STATS_TABLES, TABLE7_STUDY, _str_col
 
 
@@ -52,6 +52,14 @@ class AnalysisFiles:
     def figure_files(self, kind: str | None, ext: str) -> list[str]:
         """Figure files of one kind (all kinds when kind is None) under the report folder."""
         return [f"{self.report_dir}/figures/{stem}.{ext}" for stem in figure_stems(self.figures, kind)]
+
+    def figure_outputs(self, report, caption_dir: str = ".snakemake/crmsim/figure_captions") -> dict:
+        """The figures rule's PNG outputs, one named output per kind of :data:`crmsim.report.figures.FIGURES`
+        marked for Snakemake's ``--report``: ``report`` is Snakemake's ``report()`` (the Snakefile passes it,
+        so the package does not import Snakemake); each kind's caption text is written to
+        ``<caption_dir>/<kind>.rst`` (under the working directory), the file ``report()`` wants."""
+        return {k.name: report(self.figure_files(k.name, "png"), caption=report_caption_file(k.name, caption_dir),
+                               category=k.category, subcategory=k.subcategory) for k in FIGURES.values()}
 
     def report_files(self) -> dict:
         return {"html": f"{self.report_dir}/report.html", "pdf": f"{self.report_dir}/report.pdf"}
