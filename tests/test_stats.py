@@ -388,3 +388,14 @@ def test_noise_arm_is_the_floor_not_a_test_of_k():
     rate = v[(v.claim == "rate_above_20dps_hardly_matters")].set_index("imu_model")
     assert rate.loc["bias_only", "verdict"] == "no"
     assert rate.loc["m_noise", "verdict"] == "n/a" and rate.loc["m_noise", "reason"].startswith("noise arm")
+
+
+def test_one_home_for_the_measures():
+    """crmsim.metrics.MEASURES is the list: the statistics, the summaries and the config schema agree with it."""
+    from crmsim import config, metrics, pipeline, stats
+
+    assert list(stats.PRIMARY_MEASURES) == list(metrics.MEASURES)
+    schema = config.config_schema()["$defs"]["study"]["properties"]["sequential"]["properties"]["measures"]
+    assert schema["items"]["enum"] == list(metrics.MEASURES)
+    assert list(pipeline.SUMMARY_MEASURES) == ["ph_final_m", "abs_pU_final_m", "abs_roll_maxabs_deg",
+                                               "abs_pitch_maxabs_deg", "abs_yaw_maxabs_deg", "v3_final_mps"]

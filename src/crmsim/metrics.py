@@ -47,3 +47,24 @@ def stats_to_dict(stats: np.ndarray) -> dict:
 def timeseries_scale() -> np.ndarray:
     """Per-column factor from SI kernel values to the time-series units."""
     return np.array([f for _, _, f in QUANTITIES])
+
+
+#: The error measures the statistics, the verdicts and the summaries use, one home for all of them:
+#: name -> (runs column, absolute value?, unit, description).  Max-abs statistics carry the sign of the
+#: extreme value (and the final vertical error its sign), so those measures take the absolute value.
+#: crmsim.stats.PRIMARY_MEASURES and crmsim.pipeline.SUMMARY_MEASURES derive from it; the config schema's
+#: ``sequential.measures`` lists the same names (tests/test_stats.py holds them together).
+MEASURES = {
+    "horizontal_position_final": ("ph_final_m", False, "m", "final horizontal position error"),
+    "vertical_position_final_abs": ("pU_final_m", True, "m", "final |vertical position error|"),
+    "roll_max_abs": ("roll_maxabs_deg", True, "deg", "max |roll error|"),
+    "pitch_max_abs": ("pitch_maxabs_deg", True, "deg", "max |pitch error|"),
+    "yaw_max_abs": ("yaw_maxabs_deg", True, "deg", "max |yaw error|"),
+    "velocity_final": ("v3_final_mps", False, "m/s", "final |velocity error|"),
+}
+
+
+def summary_name(measure: str) -> str:
+    """The summary table's name of a measure: its column, prefixed ``abs_`` when the measure takes |x|."""
+    column, absolute = MEASURES[measure][:2]
+    return f"abs_{column}" if absolute else column

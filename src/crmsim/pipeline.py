@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import batch, plan, results
+from . import batch, metrics, plan, results
 from .config import round_bounds
 
 
@@ -127,15 +127,8 @@ def run_chunk(rows: list[dict], imu_models: dict, options: dict, runs_out, times
     return len(res)
 
 
-#: columns summarised per grid point (with how to get them from a run row)
-SUMMARY_MEASURES = {
-    "ph_final_m": lambda d: d["ph_final_m"],
-    "abs_pU_final_m": lambda d: d["pU_final_m"].abs(),
-    "abs_roll_maxabs_deg": lambda d: d["roll_maxabs_deg"].abs(),
-    "abs_pitch_maxabs_deg": lambda d: d["pitch_maxabs_deg"].abs(),
-    "abs_yaw_maxabs_deg": lambda d: d["yaw_maxabs_deg"].abs(),
-    "v3_final_mps": lambda d: d["v3_final_mps"],
-}
+#: summary name -> (runs column, absolute value?) of every measure (crmsim.metrics.MEASURES)
+SUMMARY_MEASURES = {metrics.summary_name(m): spec[:2] for m, spec in metrics.MEASURES.items()}
 GRID_COLUMNS = ["study", "trajectory", "imu_model", "scheme", "K", "omega_r1_dps", "omega_r2_dps"]
 
 
@@ -152,8 +145,9 @@ def summarize(runs: pd.DataFrame) -> pd.DataFrame:
         gok = g[ok.loc[g.index]]
         r["n_runs"] = len(g)
         r["n_diverged"] = int((~ok.loc[g.index]).sum())
-        for name, f in SUMMARY_MEASURES.items():
-            v = f(gok).to_numpy(float)
+        for name, (column, absolute) in SUMMARY_MEASURES.items():
+            v = gok[column].to_numpy(float)
+            v = np.abs(v) if absolute else v
             r[f"{name}_median"] = float(np.median(v)) if len(v) else float("nan")
             r[f"{name}_p05"] = float(np.quantile(v, 0.05)) if len(v) else float("nan")
             r[f"{name}_p95"] = float(np.quantile(v, 0.95)) if len(v) else float("nan")

@@ -6,6 +6,8 @@ from typing import Callable, NamedTuple
 
 import pandas as pd
 
+from ..metrics import MEASURES
+
 
 class Measure(NamedTuple):
     """A named error measure: ``values(runs) -> Series`` (one value per run), its unit and a description."""
@@ -23,17 +25,10 @@ def _column(name: str, absolute: bool = False) -> Callable[[pd.DataFrame], pd.Se
     return values
 
 
-#: name -> Measure.  Max-abs statistics in the runs table carry the sign of the extreme
-#: value, so the attitude measures take their absolute value.
+#: name -> Measure, from crmsim.metrics.MEASURES (the one home of the measures).
 PRIMARY_MEASURES: dict[str, Measure] = {
-    "horizontal_position_final": Measure(_column("ph_final_m"), "m",
-                                         "final horizontal position error"),
-    "vertical_position_final_abs": Measure(_column("pU_final_m", True), "m",
-                                           "final |vertical position error|"),
-    "roll_max_abs": Measure(_column("roll_maxabs_deg", True), "deg", "max |roll error|"),
-    "pitch_max_abs": Measure(_column("pitch_maxabs_deg", True), "deg", "max |pitch error|"),
-    "yaw_max_abs": Measure(_column("yaw_maxabs_deg", True), "deg", "max |yaw error|"),
-    "velocity_final": Measure(_column("v3_final_mps"), "m/s", "final |velocity error|"),
+    name: Measure(_column(column, absolute), unit, description)
+    for name, (column, absolute, unit, description) in MEASURES.items()
 }
 
 #: Primary measure -> the matching column of crmsim.theory.k_scan.
