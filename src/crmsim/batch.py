@@ -208,7 +208,7 @@ def run_chunk_to_files(plan_df: pd.DataFrame, chunk: str, options: BatchOptions,
     chunk is complete.
     """
     from .errors import ConfigError
-    from .results import chunk_path, write_runs, write_timeseries_table
+    from .results import chunk_path, write_chunk
 
     rows = plan_df[plan_df.chunk == chunk]
     if rows.empty:
@@ -216,6 +216,5 @@ def run_chunk_to_files(plan_df: pd.DataFrame, chunk: str, options: BatchOptions,
     res, ts = run(rows, options, progress=progress)
     ts_path = chunk_path(study_dir, chunk, "timeseries")
     runs_path = chunk_path(study_dir, chunk, "runs")
-    write_timeseries_table(ts, ts_path)
-    write_runs(res, runs_path)
+    write_chunk(res, ts, runs_path, ts_path)
     return runs_path, ts_path

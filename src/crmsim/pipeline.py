@@ -122,8 +122,7 @@ def run_chunk(rows: list[dict], imu_models: dict, options: dict, runs_out, times
     table["duration_s"] = table["duration_s"].astype(float)
     table["K"] = table["K"].astype(float)
     res, ts = batch.run(table, batch.make_options(imu_models, options, threads=threads))
-    results.write_timeseries_table(ts, timeseries_out)
-    results.write_runs(res, runs_out)
+    results.write_chunk(res, ts, runs_out, timeseries_out)
     return len(res)
 
 
@@ -155,13 +154,9 @@ def summarize(runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _write_runs(df: pd.DataFrame, out):
-    results.write_table_atomic(results.to_table(df, results.RUNS_SCHEMA), out, row_group_size=65536)
-
-
 def consolidate_runs(runs_files, runs_out):
     """The consolidated runs.parquet of exactly these chunk files (the aggregate rule's runs output)."""
-    _write_runs(read_runs_files(runs_files), runs_out)
+    results.write_consolidated(read_runs_files(runs_files), runs_out)
     return runs_out
 
 
@@ -171,7 +166,7 @@ def aggregate_study(runs_files, timeseries_files, runs_out, summary_out, timeser
     import pyarrow.parquet as pq
 
     df = read_runs_files(runs_files)
-    _write_runs(df, runs_out)
+    results.write_consolidated(df, runs_out)
     summ = summarize(df)
     results.write_table_atomic(pa.Table.from_pandas(summ, preserve_index=False), summary_out)
     ts = [pq.read_table(f, schema=results.TIMESERIES_SCHEMA) for f in sorted(map(str, timeseries_files))]

@@ -183,6 +183,23 @@ def write_timeseries_table(df: pd.DataFrame, path):
     write_table_atomic(to_table(df, TIMESERIES_SCHEMA), path)
 
 
+def write_chunk(runs: pd.DataFrame, timeseries: pd.DataFrame, runs_path, timeseries_path):
+    """A chunk's two files, each written atomically: the time series first, the runs file last, so that a
+    runs file exists only when its chunk is complete (what resuming checks)."""
+    write_timeseries_table(timeseries, timeseries_path)
+    write_runs(runs, runs_path)
+
+
+#: Rows per row group of a consolidated runs file.
+CONSOLIDATED_ROW_GROUP = 65536
+
+
+def write_consolidated(df: pd.DataFrame, out, row_group_size: int = CONSOLIDATED_ROW_GROUP) -> Path:
+    """A study's runs.parquet: the rows in the canonical order (sort_runs), in row groups."""
+    write_table_atomic(to_table(sort_runs(df), RUNS_SCHEMA), out, row_group_size=row_group_size)
+    return Path(out)
+
+
 def outdated_format(path) -> str | None:
     """Why a runs file is of an older results format than this crmsim writes (one line, ending in what to
     do), or None for a file of the current format.  Formats told apart: crmsim < 0.4, whose IMU columns had
@@ -244,11 +261,8 @@ def sort_runs(df: pd.DataFrame) -> pd.DataFrame:
     return df.loc[keys.sort_values(SORT_KEYS, kind="mergesort").index].reset_index(drop=True)
 
 
-def consolidate(study_dir, out=None, row_group_size: int = 65536) -> Path:
+def consolidate(study_dir, out=None, row_group_size: int = CONSOLIDATED_ROW_GROUP) -> Path:
     """Merge ``<study>/runs/`` into the sorted ``<study>/runs.parquet`` (the users' entry point)."""
     study_dir = Path(study_dir)
-    table = read_runs_table(study_dir / "runs")
-    df = sort_runs(table.to_pandas())
     out = Path(out) if out is not None else study_dir / "runs.parquet"
-    write_table_atomic(to_table(df, RUNS_SCHEMA), out, row_group_size=row_group_size)
-    return out
+    return write_consolidated(read_runs_table(study_dir / "runs").to_pandas(), out, row_group_size)
