@@ -20,14 +20,12 @@ import argparse
 import resource
 import shutil
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-import yaml
-
 import machine  # benchmarks/machine.py: where this ran
+from study_run import batch_command
 
 TRAJECTORIES = ["stationary", "yaw_manoeuvre", "accel_decel", "ballistic"]
 K_VALUES = [-5, -4, -3, -2, "-3/2", "-2/3", "-1/3", "1/3", "2/3", "3/2", 2, 3, 4, 5, "5/2", "7/2", "9/2", 6, 7, 8,
@@ -63,13 +61,7 @@ def main():
     work.mkdir(parents=True, exist_ok=True)
     cfg = million_config(args.runs, args.duration)
     n_runs = SETTINGS_PER_TRAJECTORY * len(TRAJECTORIES) * cfg["studies"]["million"]["draws"]
-    cfg_path = work / "million.yaml"
-    cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
-    out = work / "results"
-    if out.exists():
-        shutil.rmtree(out)
-    crmsim = Path(sys.executable).with_name("crmsim")
-    cmd = [str(crmsim), "batch", str(cfg_path), "--out", str(out), "--threads", str(args.threads)]
+    cmd, out = batch_command(cfg, work, "million", args.threads)
     print(machine.describe(args.threads))
     print(f"{n_runs} runs: {len(TRAJECTORIES)} trajectories x {SETTINGS_PER_TRAJECTORY} settings x "
           f"{cfg['studies']['million']['draws']} draws; " + " ".join(cmd[1:]))

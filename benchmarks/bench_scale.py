@@ -13,14 +13,12 @@ from __future__ import annotations
 import argparse
 import shutil
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-import yaml
-
 import machine  # benchmarks/machine.py: where this ran
+from study_run import batch_command
 
 OMEGA_R1_DPS = [15.0 * i for i in range(1, 11)]
 K_VALUES = [0.25 * i for i in range(1, 31)]
@@ -47,13 +45,7 @@ def main():
 
     work = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="crmsim_scale_"))
     work.mkdir(parents=True, exist_ok=True)
-    cfg_path = work / "scale.yaml"
-    cfg_path.write_text(yaml.safe_dump(scale_config(args.draws), sort_keys=False))
-    out = work / "results"
-    if out.exists():
-        shutil.rmtree(out)
-    crmsim = Path(sys.executable).with_name("crmsim")
-    cmd = [str(crmsim), "batch", str(cfg_path), "--out", str(out), "--threads", str(args.threads)]
+    cmd, out = batch_command(scale_config(args.draws), work, "scale", args.threads)
     print(machine.describe(args.threads))
     print(" ".join(cmd[1:]))
     a = time.perf_counter()

@@ -116,8 +116,19 @@ def _look(Y: np.ndarray, alive: np.ndarray, act: np.ndarray, elim: np.ndarray, n
 
 
 def _screen_core(Y: np.ndarray, in_claim: np.ndarray, delta, alpha: float, looks: Looks) -> ScreenBatch:
+    def decide(alive, equiv):
+        in_c = (alive & in_claim).any(axis=1)
+        out_c = (alive & ~in_claim).any(axis=1)
+        return np.select([~out_c, out_c & ~in_c, out_c & in_c & equiv], [1, 2, 3], 0)
+
+    return _run_looks(Y, delta, alpha / looks.planned, looks, decide, undecided=4)
+
+
+def _run_looks(Y: np.ndarray, delta, a: float, looks: Looks, decide, undecided: int) -> ScreenBatch:
+    """The looks of a sequential screening: at each look the beaten alternatives go (:func:`_look`, at a),
+    then ``decide(alive, equiv)`` gives every repetition still open its outcome code (0: still open); at
+    the last look those still open get ``undecided``."""
     R, n, k = Y.shape
-    a = alpha / looks.planned
     status = np.zeros(R, dtype=np.int64)
     n_draws = np.zeros(R, dtype=np.int64)
     alive = np.ones((R, k), dtype=bool)
@@ -130,13 +141,9 @@ def _screen_core(Y: np.ndarray, in_claim: np.ndarray, delta, alpha: float, looks
         _, d_look, equiv = _look(Y, alive, act, elim, nl, a, delta)
         n_draws[act] = nl
         dl[act] = d_look[act]
-        in_c = (alive & in_claim).any(axis=1)
-        out_c = (alive & ~in_claim).any(axis=1)
-        status[act & ~out_c] = 1
-        status[act & out_c & ~in_c] = 2
-        status[act & out_c & in_c & equiv] = 3
+        status[act] = decide(alive, equiv)[act]
     if looks.final(n):
-        status[status == 0] = 4
+        status[status == 0] = undecided
     return ScreenBatch(status, n_draws, alive, elim, dl, a)
 
 
@@ -182,24 +189,9 @@ def select_batch(y, delta, alpha: float = 0.05, looks: Looks | None = None) -> S
     if not np.isfinite(Y[:, :points[0]]).all():
         raise ConfigError("y", "a non-finite value before the first look", "finite values up to the first look")
     delta = _check_delta_spec(delta)
-    a = _check_alpha(alpha) / looks.planned
-    R, n, k = Y.shape
-    status = np.zeros(R, dtype=np.int64)
-    n_draws = np.zeros(R, dtype=np.int64)
-    alive = np.ones((R, k), dtype=bool)
-    elim = np.zeros((R, k), dtype=np.int64)
-    dl = np.full(R, np.nan)
-    for nl in points:
-        act = status == 0
-        if not act.any():
-            break
-        _, d_look, equiv = _look(Y, alive, act, elim, nl, a, delta)
-        n_draws[act] = nl
-        dl[act] = d_look[act]
+    def decide(alive, equiv):
         one = alive.sum(axis=1) == 1
-        status[act & one] = 1
-        status[act & ~one & equiv] = 2
-    if looks.final(n):
-        status[status == 0] = 3
-    return ScreenBatch(status, n_draws, alive, elim, dl, a)
+        return np.select([one, ~one & equiv], [1, 2], 0)
+
+    return _run_looks(Y, delta, _check_alpha(alpha) / looks.planned, looks, decide, undecided=3)
 
