@@ -120,16 +120,23 @@ def _decisions(study_dir: Path) -> list:
         r = d["next_round"]
 
 
-def run_design(raw: dict, out, threads=None, log=None):
+def check_design(raw: dict) -> tuple[dict, dict]:
+    """(validated config, {study: plan}) of a design config: every check before anything is written."""
+    from . import candidates, preflight
+
+    return preflight.study_plans(raw, [candidates.DESIGN_STUDY])
+
+
+def run_design(raw: dict, out, threads=None, log=None, checked: tuple | None = None):
     """Run a design config (a ``design`` block) into ``out``: rounds, then every output; returns the ranking.
-    Progress goes to ``log`` (default: stderr)."""
+    Progress goes to ``log`` (default: stderr); ``checked``: what :func:`check_design` returned for ``raw``."""
     import yaml
 
-    from . import batch_cli, candidates, design_report, preflight
+    from . import batch_cli, candidates, design_report
     from .fileio import atomic_write_text, make_folder
 
     log = sys.stderr if log is None else log
-    cfg, plans = preflight.study_plans(raw, [candidates.DESIGN_STUDY])
+    cfg, plans = check_design(raw) if checked is None else checked
     table = candidates.candidate_table(candidates.design_spec(cfg))
     counts = table.status.value_counts()
     print(f"crmsim design: {len(table)} candidates within the limits: "
@@ -160,12 +167,10 @@ def run(args) -> int:
         opts["duration_s"] = {t: args.duration for t in args.trajectories}
     try:
         raw = design_config(opts, rate_hz=args.rate, seed=args.seed)
-        from . import preflight
-
-        preflight.study_plans(raw)         # every check before anything is written
+        checked = check_design(raw)
     except ConfigError as exc:
         raise _cli_field(exc) from None
-    rank = run_design(raw, args.out, args.threads)
+    rank = run_design(raw, args.out, args.threads, checked=checked)
     shown = rank.head(15)
     ci = f"{100 * (1 - args.alpha):g}% CI"
     print(f"{'rank':>4}  {'candidate':<22}{'state':<14}{'objective':>12}{ci:>24}{'p_best':>8}{'runs':>8}")

@@ -24,16 +24,11 @@ import pandas as pd
 import scipy.stats as sps
 
 from .candidates import DESIGN_STUDY, candidate_labels
-from .config import round_bounds
-from .selection import SELECT_STATUS, Looks, select_batch
-from .sequential import DESIGN_DECISION_FORMAT
+from .selection import SELECT_STATUS, select_batch
+from .sequential import DESIGN_DECISION_FORMAT, settings
 
 #: Bootstrap resamples of the probability of being best.
 P_BEST_RESAMPLES = 2000
-
-
-def _looks(seq: dict) -> Looks:
-    return Looks(max_draws=int(seq["max_draws"]), block=int(seq["block"]), growth=float(seq.get("growth", 1.0)))
 
 
 def objective_draws(runs: pd.DataFrame, design: dict) -> tuple[list, np.ndarray, dict]:
@@ -58,22 +53,16 @@ def objective_draws(runs: pd.DataFrame, design: dict) -> tuple[list, np.ndarray,
     return labels, Y, per
 
 
-def _select(runs: pd.DataFrame, design: dict, seq: dict, upto: int | None = None):
-    labels, Y, per = objective_draws(runs, design)
-    n = Y.shape[0] if upto is None else upto
-    res = select_batch(Y[None, :n], float(design["delta"]), float(design["alpha"]), _looks(seq))
-    return labels, Y, per, res
-
-
 def decide(cfg: dict, study: str, r: int, runs: pd.DataFrame, previous: dict | None) -> dict:
     """The decision of round r of a design study from the runs of rounds 0..r (crmsim.sequential.decide)."""
-    st = cfg["studies"][study]
-    design, seq = st["design"], st["sequential"]
-    bounds = round_bounds(int(seq["block"]), int(seq["max_draws"]), float(seq.get("growth", 1.0)))
-    lo, hi = (bounds[r - 1] if r else 0), bounds[r]
+    design = cfg["studies"][study]["design"]
+    seq = settings(cfg, study)
+    bounds = seq.bounds()
+    lo, hi = seq.draws(r)
     if (r == 0) != (previous is None) or (previous is not None and previous["next_round"] != r):
         raise ValueError(f"round {r}: needs the decision of round {r - 1} that schedules it (and only then)")
-    labels, Y, _, res = _select(runs, design, seq)
+    labels, Y, _ = objective_draws(runs, design)
+    res = select_batch(Y[None], float(design["delta"]), float(design["alpha"]), seq.looks)
     if Y.shape[0] != hi:
         raise ValueError(f"round {r}: runs up to draw {Y.shape[0] - 1}, the round ends at draw {hi - 1}")
     code = SELECT_STATUS[int(res.status[0])]
@@ -89,7 +78,7 @@ def decide(cfg: dict, study: str, r: int, runs: pd.DataFrame, previous: dict | N
             code = "budget"
     elim = {lab: int(e) for lab, e in zip(labels, res.eliminated_at[0])}
     return {"format": DESIGN_DECISION_FORMAT, "study": study, "round": r, "draws": [lo, hi],
-            "block": int(seq["block"]), "growth": float(seq.get("growth", 1.0)), "max_draws": int(seq["max_draws"]),
+            "block": seq.block, "growth": seq.growth, "max_draws": seq.max_draws,
             "design": dict(design), "state": code, "alive": alive, "eliminated_at": elim,
             "delta": float(res.delta[0]), "alpha_look": float(res.alpha_look), "runs_spent": spent,
             "next_round": nxt}
@@ -167,10 +156,9 @@ def ranking(runs: pd.DataFrame, cfg: dict, decision: dict, candidates: pd.DataFr
 
 def history(runs: pd.DataFrame, cfg: dict) -> pd.DataFrame:
     """Each candidate's mean objective at every look it took part in: look (draws), candidate, mean, alive after."""
-    st = cfg["studies"][DESIGN_STUDY]
-    design, seq = st["design"], st["sequential"]
+    design = cfg["studies"][DESIGN_STUDY]["design"]
     labels, Y, _ = objective_draws(runs, design)
-    looks = _looks(seq)
+    looks = settings(cfg, DESIGN_STUDY).looks
     out = []
     for nl in looks.points(Y.shape[0]):
         res = select_batch(Y[None, :nl], float(design["delta"]), float(design["alpha"]), looks)
