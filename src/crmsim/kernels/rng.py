@@ -31,7 +31,7 @@ import math
 import numpy as np
 
 from .._jit import njit
-from .fp import bits_to_f64, f64_to_bits, fma
+from .fp import bits_to_f64, f64_to_bits, fma, small_u64_to_f64
 
 STATE_WORDS = 4     # one xoshiro256** stream
 _INV_2_53 = 1.0 / 9007199254740992.0
@@ -76,6 +76,8 @@ _SQRT2 = 1.4142135623730951
 _MANT_BITS = np.uint64((1 << 52) - 1)
 _EXP_ONE = np.uint64(1023 << 52)       # exponent field of [1, 2)
 _EXP_HALF = np.uint64(1022 << 52)      # exponent field of [1/2, 1)
+_TWO21 = 2097152.0
+_LOW21 = np.uint64((1 << 21) - 1)
 # 2 atanh(s) = 2 s (1 + s^2/3 + s^4/5 + ...): with s^2 <= (3 - 2 sqrt 2)^2 = 0.0294 the first omitted
 # term, s^22/23, is below 3e-19 of the sum
 # (coefficients highest power first, for horner)
@@ -94,21 +96,23 @@ def horner(x, coeffs):
 @njit(inline="always")
 def neg_log_unit(w):
     """-ln(u) for u = ((w >> 11) + 1) 2^-53 in (0, 1] (w: a uint64 word)."""
-    k = float((w >> np.uint64(11)) + np.uint64(1))        # exact: an integer <= 2^53
+    # k = (w >> 11) + 1, an integer <= 2^53, as a double: its two parts below 2^52 converted by bits and
+    # joined in one exact fused multiply-add (the sum is an integer <= 2^53, representable)
+    k = fma(small_u64_to_f64(w >> np.uint64(32)), _TWO21,
+            small_u64_to_f64((w >> np.uint64(11)) & _LOW21) + 1.0)
     b = f64_to_bits(k)
     mant = b & _MANT_BITS
-    e = np.int64(b >> np.uint64(52)) - 1023 - 53            # u = 2^e m, m in [1, 2)
-    m = bits_to_f64(mant | _EXP_ONE)
+    m = bits_to_f64(mant | _EXP_ONE)                       # u = 2^e m, m in [1, 2)
     big = m > _SQRT2
     m = bits_to_f64(mant | _EXP_HALF) if big else m        # m in [sqrt(1/2), sqrt(2))
-    e = e + 1 if big else e
     f = m - 1.0                                            # exact (Sterbenz)
+    # e = (exponent field of k) - 1023 - 53 (+ 1 when m was halved), all small integers: exact
+    ef = small_u64_to_f64(b >> np.uint64(52)) - (1076.0 - 1.0 if big else 1076.0)
     s = f / (2.0 + f)
     z = s * s
     p = horner(z, _ATANH)
     two_s = 2.0 * s
     ln_m = fma(two_s * z, p, two_s)
-    ef = float(e)
     return -fma(ef, _LN2_HI, fma(ef, _LN2_LO, ln_m))
 
 
@@ -134,7 +138,7 @@ def sincos_turn(w):
     upper = (w >> np.uint64(61)) & np.uint64(1)
     frac = (w >> np.uint64(11)) & _F50
     frac = (_TWO50 - frac) if upper else frac
-    t = float(frac) * _PI4_2_50                            # [0, pi/4]
+    t = small_u64_to_f64(frac) * _PI4_2_50                 # [0, pi/4] (frac <= 2^50: exact)
     t2 = t * t
     sin_t = fma(t * t2, horner(t2, _SIN), t)
     cos_t = fma(t2, horner(t2, _COS), 1.0)
