@@ -332,6 +332,129 @@ def error_epoch_truth(att, vel, pos, enc_nav, enc_model, n, err_every, ts_every)
     return ET
 
 
+@njit(fastmath={"contract"})
+def _noisy_encoder_csb(U, ENC, alpha, beta, enc_model, Csb):
+    """C_S2^b of every lane (rows R_CSB of the work buffer, ``U`` its uint64 view) from the encoder
+    readings alpha, beta (rad) plus each lane's encoder noise (streams ENC[j], advanced; Csb: scratch).
+    Out of line: its scalar generator would otherwise be one more inlined copy in navigate_tile."""
+    W = U.view(np.float64)
+    L = LANES
+    for j in range(L):
+        z_a, z_b = normal_pair(ENC[j])
+        encoder_dcm(alpha + enc_model[2] * z_a, beta + enc_model[3] * z_b, enc_model, Csb)
+        for r in range(3):
+            for c in range(3):
+                W[(R_CSB + 3 * r + c) * L + j] = Csb[r, c]
+
+
+@njit(fastmath={"contract"})
+def _lane_errors(U, ET, e):
+    """The fifteen errors of every lane at error epoch e (rows R_EQ..; R_OK: the series forms hold),
+    from the lanes' state and C_S2^b (rows X_*, R_CSB of the work buffer, ``U`` its uint64 view) and the
+    shared truth row ET[e].  Compiled out of line (called once per error epoch, not per sample): inlined,
+    it lengthened navigate_tile's compile by more than it saves at run time."""
+    W = U.view(np.float64)
+    L = LANES
+    t00, t01, t02 = ET[e, E_CBN + 0], ET[e, E_CBN + 1], ET[e, E_CBN + 2]
+    t10, t11, t12 = ET[e, E_CBN + 3], ET[e, E_CBN + 4], ET[e, E_CBN + 5]
+    t20, t21, t22 = ET[e, E_CBN + 6], ET[e, E_CBN + 7], ET[e, E_CBN + 8]
+    sth, cth = ET[e, E_SC + 0], ET[e, E_SC + 1]
+    sga, cga = ET[e, E_SC + 2], ET[e, E_SC + 3]
+    sps, cps = ET[e, E_SC + 4], ET[e, E_SC + 5]
+    vtE, vtN, vtU = ET[e, E_VEL + 0], ET[e, E_VEL + 1], ET[e, E_VEL + 2]
+    lat_t, lon_t, h_t = ET[e, E_POS + 0], ET[e, E_POS + 1], ET[e, E_POS + 2]
+    rnh = ET[e, E_RNH]
+    coslat = ET[e, E_COSLAT]
+    rmh = ET[e, E_RMH]
+    for j in range(L):
+        c00, c01, c02, c10, c11, c12, c20, c21, c22 = load9(W, X_C, j)
+        s00, s01, s02, s10, s11, s12, s20, s21, s22 = load9(W, R_CSB, j)
+        # C_b^n computed = C_S2^n (C_S2^b)^T
+        b00 = c00 * s00 + c01 * s01 + c02 * s02
+        b01 = c00 * s10 + c01 * s11 + c02 * s12
+        b02 = c00 * s20 + c01 * s21 + c02 * s22
+        b10 = c10 * s00 + c11 * s01 + c12 * s02
+        b11 = c10 * s10 + c11 * s11 + c12 * s12
+        b12 = c10 * s20 + c11 * s21 + c12 * s22
+        b20 = c20 * s00 + c21 * s01 + c22 * s02
+        b21 = c20 * s10 + c21 * s11 + c22 * s12
+        b22 = c20 * s20 + c21 * s21 + c22 * s22
+        # E = C_nav C_true^T = exp([psi x]), phi = -psi; psi = atan2(s, c)/s * axis-vector
+        e00 = b00 * t00 + b01 * t01 + b02 * t02
+        e11 = b10 * t10 + b11 * t11 + b12 * t12
+        e22 = b20 * t20 + b21 * t21 + b22 * t22
+        e01 = b00 * t10 + b01 * t11 + b02 * t12
+        e02 = b00 * t20 + b01 * t21 + b02 * t22
+        e10 = b10 * t00 + b11 * t01 + b12 * t02
+        e12 = b10 * t20 + b11 * t21 + b12 * t22
+        e20 = b20 * t00 + b21 * t01 + b22 * t02
+        e21 = b20 * t10 + b21 * t11 + b22 * t12
+        ca = 0.5 * (e00 + e11 + e22 - 1.0)
+        wvx = 0.5 * (e21 - e12)
+        wvy = 0.5 * (e02 - e20)
+        wvz = 0.5 * (e10 - e01)
+        r2 = (wvx * wvx + wvy * wvy + wvz * wvz) / (ca * ca)
+        f = atan_over_x(r2) / ca
+        ok = (ca > 0.0) & (r2 < SMALL_ERROR_MAX)
+        W[(R_EQ + 0) * L + j] = -(f * wvx)
+        W[(R_EQ + 1) * L + j] = -(f * wvy)
+        W[(R_EQ + 2) * L + j] = -(f * wvz)
+        # Euler errors as the angles of the differences (wrapped by construction)
+        cpn = math.sqrt((1.0 - b21) * (1.0 + b21))
+        e_p, ok_p = angle_error(b21, cpn, sth, cth)
+        e_r, ok_r = angle_error(-b20, b22, sga, cga)
+        e_y, ok_y = angle_error(-b01, b11, sps, cps)
+        W[(R_EQ + 3) * L + j] = e_p
+        W[(R_EQ + 4) * L + j] = e_r
+        W[(R_EQ + 5) * L + j] = e_y
+        ok = ok & ok_p & ok_r & ok_y
+        W[R_OK * L + j] = 1.0 if ok else 0.0
+        dvE = W[(X_V + 0) * L + j] - vtE
+        dvN = W[(X_V + 1) * L + j] - vtN
+        dvU = W[(X_V + 2) * L + j] - vtU
+        W[(R_EQ + 6) * L + j] = dvE
+        W[(R_EQ + 7) * L + j] = dvN
+        W[(R_EQ + 8) * L + j] = dvU
+        W[(R_EQ + 9) * L + j] = math.sqrt(dvE * dvE + dvN * dvN + dvU * dvU)
+        dpE = (W[(X_P + 1) * L + j] - lon_t) * rnh * coslat
+        dpN = (W[(X_P + 0) * L + j] - lat_t) * rmh
+        dpU = W[(X_P + 2) * L + j] - h_t
+        W[(R_EQ + 10) * L + j] = dpE
+        W[(R_EQ + 11) * L + j] = dpN
+        W[(R_EQ + 12) * L + j] = dpU
+        W[(R_EQ + 13) * L + j] = math.sqrt(dpE * dpE + dpN * dpN)
+        W[(R_EQ + 14) * L + j] = math.sqrt(dpE * dpE + dpN * dpN + dpU * dpU)
+
+
+@njit(fastmath={"contract"})
+def _lane_statistics(U, nl, t_k, div_bound_m):
+    """Fold the errors of this epoch (rows R_EQ..) into the statistics of the first nl lanes, stop the
+    lanes that diverged (status, stop time t_k); the number of lanes still active.  Out of line, as
+    ``_lane_errors``."""
+    W = U.view(np.float64)
+    L = LANES
+    # statistics, branch-free: one pass per quantity over the lanes (a loop of constant trip count
+    # that LLVM unrolls, so each pass sees constant rows and is vectorised like the other lane loops)
+    for j in range(nl):
+        act = W[R_ACT * L + j] != 0.0
+        W[R_NERR * L + j] += 1.0 if act else 0.0
+        W[R_BAD * L + j] = 0.0
+    for q in range(NQ):
+        for j in range(nl):
+            act = W[R_ACT * L + j] != 0.0
+            first = W[R_NERR * L + j] == 1.0
+            W[R_BAD * L + j] += _stat_update(W, q, j, act, first)
+    n_active = 0         # an integer count: a float sum across lanes would need reassociation
+    for j in range(nl):
+        act = W[R_ACT * L + j] != 0.0
+        bad = act & ((W[R_BAD * L + j] > 0.0) | (W[(R_EQ + Q_P3) * L + j] > div_bound_m))
+        W[R_STAT * L + j] = float(STATUS_DIVERGED) if bad else W[R_STAT * L + j]
+        W[R_TSTOP * L + j] = t_k if bad else W[R_TSTOP * L + j]
+        W[R_ACT * L + j] = 0.0 if bad else W[R_ACT * L + j]
+        n_active += 1 if W[R_ACT * L + j] != 0.0 else 0
+    return n_active
+
+
 # contract: multiply-adds may fuse (one rounding instead of two; the step ran ~20 % faster in A/B timing).
 # Results then differ from the scalar reference by rounding only, as the series already make them;
 # the noise generator is unaffected (its arithmetic is explicit fma), so its variates stay exact.
@@ -648,85 +771,8 @@ def navigate_tile(truth, draws, settings, out, ET, lane_draw):
                 for m in range(9):
                     W[(R_CSB + m) * L + j] = ET[e, E_CSB + m]
         else:
-            for j in range(L):
-                a_m = enc_nav[k, 0]
-                b_m = enc_nav[k, 1]
-                z_a, z_b = normal_pair(ENC[j])
-                a_m += enc_model[2] * z_a
-                b_m += enc_model[3] * z_b
-                encoder_dcm(a_m, b_m, enc_model, Csb)
-                for r in range(3):
-                    for c in range(3):
-                        W[(R_CSB + 3 * r + c) * L + j] = Csb[r, c]
-        t00, t01, t02 = ET[e, E_CBN + 0], ET[e, E_CBN + 1], ET[e, E_CBN + 2]
-        t10, t11, t12 = ET[e, E_CBN + 3], ET[e, E_CBN + 4], ET[e, E_CBN + 5]
-        t20, t21, t22 = ET[e, E_CBN + 6], ET[e, E_CBN + 7], ET[e, E_CBN + 8]
-        sth, cth = ET[e, E_SC + 0], ET[e, E_SC + 1]
-        sga, cga = ET[e, E_SC + 2], ET[e, E_SC + 3]
-        sps, cps = ET[e, E_SC + 4], ET[e, E_SC + 5]
-        vtE, vtN, vtU = ET[e, E_VEL + 0], ET[e, E_VEL + 1], ET[e, E_VEL + 2]
-        lat_t, lon_t, h_t = ET[e, E_POS + 0], ET[e, E_POS + 1], ET[e, E_POS + 2]
-        rnh = ET[e, E_RNH]
-        coslat = ET[e, E_COSLAT]
-        rmh = ET[e, E_RMH]
-        for j in range(L):
-            c00, c01, c02, c10, c11, c12, c20, c21, c22 = load9(W, X_C, j)
-            s00, s01, s02, s10, s11, s12, s20, s21, s22 = load9(W, R_CSB, j)
-            # C_b^n computed = C_S2^n (C_S2^b)^T
-            b00 = c00 * s00 + c01 * s01 + c02 * s02
-            b01 = c00 * s10 + c01 * s11 + c02 * s12
-            b02 = c00 * s20 + c01 * s21 + c02 * s22
-            b10 = c10 * s00 + c11 * s01 + c12 * s02
-            b11 = c10 * s10 + c11 * s11 + c12 * s12
-            b12 = c10 * s20 + c11 * s21 + c12 * s22
-            b20 = c20 * s00 + c21 * s01 + c22 * s02
-            b21 = c20 * s10 + c21 * s11 + c22 * s12
-            b22 = c20 * s20 + c21 * s21 + c22 * s22
-            # E = C_nav C_true^T = exp([psi x]), phi = -psi; psi = atan2(s, c)/s * axis-vector
-            e00 = b00 * t00 + b01 * t01 + b02 * t02
-            e11 = b10 * t10 + b11 * t11 + b12 * t12
-            e22 = b20 * t20 + b21 * t21 + b22 * t22
-            e01 = b00 * t10 + b01 * t11 + b02 * t12
-            e02 = b00 * t20 + b01 * t21 + b02 * t22
-            e10 = b10 * t00 + b11 * t01 + b12 * t02
-            e12 = b10 * t20 + b11 * t21 + b12 * t22
-            e20 = b20 * t00 + b21 * t01 + b22 * t02
-            e21 = b20 * t10 + b21 * t11 + b22 * t12
-            ca = 0.5 * (e00 + e11 + e22 - 1.0)
-            wvx = 0.5 * (e21 - e12)
-            wvy = 0.5 * (e02 - e20)
-            wvz = 0.5 * (e10 - e01)
-            r2 = (wvx * wvx + wvy * wvy + wvz * wvz) / (ca * ca)
-            f = atan_over_x(r2) / ca
-            ok = (ca > 0.0) & (r2 < SMALL_ERROR_MAX)
-            W[(R_EQ + 0) * L + j] = -(f * wvx)
-            W[(R_EQ + 1) * L + j] = -(f * wvy)
-            W[(R_EQ + 2) * L + j] = -(f * wvz)
-            # Euler errors as the angles of the differences (wrapped by construction)
-            cpn = math.sqrt((1.0 - b21) * (1.0 + b21))
-            e_p, ok_p = angle_error(b21, cpn, sth, cth)
-            e_r, ok_r = angle_error(-b20, b22, sga, cga)
-            e_y, ok_y = angle_error(-b01, b11, sps, cps)
-            W[(R_EQ + 3) * L + j] = e_p
-            W[(R_EQ + 4) * L + j] = e_r
-            W[(R_EQ + 5) * L + j] = e_y
-            ok = ok & ok_p & ok_r & ok_y
-            W[R_OK * L + j] = 1.0 if ok else 0.0
-            dvE = W[(X_V + 0) * L + j] - vtE
-            dvN = W[(X_V + 1) * L + j] - vtN
-            dvU = W[(X_V + 2) * L + j] - vtU
-            W[(R_EQ + 6) * L + j] = dvE
-            W[(R_EQ + 7) * L + j] = dvN
-            W[(R_EQ + 8) * L + j] = dvU
-            W[(R_EQ + 9) * L + j] = math.sqrt(dvE * dvE + dvN * dvN + dvU * dvU)
-            dpE = (W[(X_P + 1) * L + j] - lon_t) * rnh * coslat
-            dpN = (W[(X_P + 0) * L + j] - lat_t) * rmh
-            dpU = W[(X_P + 2) * L + j] - h_t
-            W[(R_EQ + 10) * L + j] = dpE
-            W[(R_EQ + 11) * L + j] = dpN
-            W[(R_EQ + 12) * L + j] = dpU
-            W[(R_EQ + 13) * L + j] = math.sqrt(dpE * dpE + dpN * dpN)
-            W[(R_EQ + 14) * L + j] = math.sqrt(dpE * dpE + dpN * dpN + dpU * dpU)
+            _noisy_encoder_csb(U, ENC, enc_nav[k, 0], enc_nav[k, 1], enc_model, Csb)
+        _lane_errors(U, ET, e)
         for j in range(L):
             if W[R_OK * L + j] == 0.0 and W[R_ACT * L + j] != 0.0:
                 # outside the series ranges (large errors, non-finite state): the exact scalar forms
@@ -753,26 +799,7 @@ def navigate_tile(truth, draws, settings, out, ET, lane_draw):
                     NTS[j] += 1
         if not err_due:
             continue
-        # statistics, branch-free: one pass per quantity over the lanes (a loop of constant trip count
-        # that LLVM unrolls, so each pass sees constant rows and is vectorised like the other lane loops)
-        for j in range(nl):
-            act = W[R_ACT * L + j] != 0.0
-            W[R_NERR * L + j] += 1.0 if act else 0.0
-            W[R_BAD * L + j] = 0.0
-        for q in range(NQ):
-            for j in range(nl):
-                act = W[R_ACT * L + j] != 0.0
-                first = W[R_NERR * L + j] == 1.0
-                W[R_BAD * L + j] += _stat_update(W, q, j, act, first)
-        n_active = 0         # an integer count: a float sum across lanes would need reassociation
-        for j in range(nl):
-            act = W[R_ACT * L + j] != 0.0
-            bad = act & ((W[R_BAD * L + j] > 0.0) | (W[(R_EQ + Q_P3) * L + j] > div_bound_m))
-            W[R_STAT * L + j] = float(STATUS_DIVERGED) if bad else W[R_STAT * L + j]
-            W[R_TSTOP * L + j] = k * h if bad else W[R_TSTOP * L + j]
-            W[R_ACT * L + j] = 0.0 if bad else W[R_ACT * L + j]
-            n_active += 1 if W[R_ACT * L + j] != 0.0 else 0
-        if n_active == 0:
+        if _lane_statistics(U, nl, k * h, div_bound_m) == 0:
             break
 
     for j in range(L):

@@ -84,7 +84,11 @@ _LOW21 = np.uint64((1 << 21) - 1)
 _ATANH = (1.0 / 21, 1.0 / 19, 1.0 / 17, 1.0 / 15, 1.0 / 13, 1.0 / 11, 1.0 / 9, 1.0 / 7, 1.0 / 5, 1.0 / 3)
 
 
-@njit(inline="always")
+# horner, neg_log_unit, sincos_turn and normal_pair_from_words are plain njit functions, not numba-inlined:
+# LLVM still inlines them where they are called (the lane loop vectorises as before), while numba-level
+# inlining typed their bodies again at every call site and made the generator most of the lane kernel's
+# compile time
+@njit
 def horner(x, coeffs):
     """sum coeffs[i] x^(n-1-i) by Horner's rule in fused multiply-adds (coeffs: a constant tuple)."""
     p = coeffs[0]
@@ -93,7 +97,7 @@ def horner(x, coeffs):
     return p
 
 
-@njit(inline="always")
+@njit
 def neg_log_unit(w):
     """-ln(u) for u = ((w >> 11) + 1) 2^-53 in (0, 1] (w: a uint64 word)."""
     # k = (w >> 11) + 1, an integer <= 2^53, as a double: its two parts below 2^52 converted by bits and
@@ -126,7 +130,7 @@ _COS = (1.0 / 20922789888000, -1.0 / 87178291200, 1.0 / 479001600, -1.0 / 362880
         1.0 / 24, -0.5)
 
 
-@njit(inline="always")
+@njit
 def sincos_turn(w):
     """(sin, cos) of theta = 2 pi (w >> 11) 2^-53 (w: a uint64 word).
 
@@ -151,7 +155,7 @@ def sincos_turn(w):
     return (-s1 if flip else s1), (-c1 if flip else c1)
 
 
-@njit(inline="always")
+@njit
 def normal_pair_from_words(w1, w2):
     """Two independent N(0, 1) from two uint64 words (Box-Muller, see the module docstring)."""
     r = math.sqrt(2.0 * neg_log_unit(w1))
