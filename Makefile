@@ -29,7 +29,7 @@ demo: $(VENV)/.installed-study
 	$(BIN)/crmsim simulate --trajectory ballistic --scheme crm --omega-r1 60 --k 2 --imu paper_table1
 
 test: $(VENV)/.installed
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist worksteal
 
 bench: $(VENV)/.installed
 	$(BIN)/python benchmarks/bench_single.py

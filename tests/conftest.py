@@ -15,6 +15,16 @@ os.environ.setdefault("NUMBA_CACHE_DIR", str(REPO / ".numba_cache"))
 from crmsim import imu, trajectory  # after NUMBA_CACHE_DIR
 
 SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
+
+
+def pytest_sessionstart(session):
+    """With pytest-xdist (`make test` runs two workers), compile the kernels once, before the workers
+    start: the kernel groups in parallel (crmsim.warmup), instead of every worker compiling everything."""
+    if hasattr(session.config, "workerinput") or not getattr(session.config.option, "numprocesses", None):
+        return
+    from crmsim import warmup
+
+    warmup.compile_all(processes=2)
 TEST_CONFIG = REPO / "config" / "test.yaml"
 
 

@@ -15,7 +15,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "crmsim"
 LAYERS = [
     ("kernels", {"kernels", "_jit"}),          # _jit: the one njit decorator the kernels share
     ("simulation", {"units", "errors", "fileio", "earth", "imu", "platform", "trajectory", "metrics",
-                    "run", "process", "progress", "theory", "theory_noise"}),
+                    "run", "process", "progress", "theory", "theory_noise", "warmup"}),
     ("study", {"config", "plan", "batch", "pipeline", "preflight", "results", "budget",
                "candidates"}),
     ("statistics and report", {"selection", "verdicts", "stats", "sequential", "design_selection", "table7", "plots", "design_plots", "report",

@@ -93,22 +93,22 @@ def read_runs_files(files) -> pd.DataFrame:
     return results.sort_runs(df)
 
 
-def warm_kernels(out):
-    """Compile (or load from the numba cache) every kernel a chunk job runs once, then touch ``out``: the
-    truth of both trajectory kinds and the batch (lane) navigation.  The single-run kernels of
-    ``crmsim simulate`` are not among them; they compile on their first use."""
-    from . import platform, run, trajectory
+def warm_kernels(out, processes: int = 2) -> dict:
+    """Compile (or load from the numba cache) every kernel a chunk job runs, then touch ``out``: the truth
+    of both trajectory kinds and the lane navigation, in ``processes`` processes at once (crmsim.warmup),
+    then one tiny batch here, which loads them all from the cache.  Group name -> seconds."""
+    from . import warmup
+    from .config import validate_config
 
-    for name in ("stationary", "ballistic"):
-        run.build_truth(trajectory.load_trajectory(name), platform.make_scheme("crm", 60, k=2), 1000.0, 0.02)
+    took = warmup.compile_all(processes)
     cfg = {"seed": 0, "imu_models": {"m": {"spec": "paper_table1"}},
            "studies": {"w": {"trajectories": ["stationary"], "duration_s": {"stationary": 0.02}, "imu_models": ["m"],
                              "draws": 2, "schemes": [{"scheme": "crm", "omega_r1_dps": [60], "k": [2]}]}}}
-    from .config import validate_config
     c = validate_config(cfg)
     batch.run(plan.expand_config(c), batch.options_from_config(c, threads=1))
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     Path(out).write_text("numba kernels compiled\n")
+    return took
 
 
 def run_chunk(rows: list[dict], imu_models: dict, options: dict, runs_out, timeseries_out, threads: int = 1):

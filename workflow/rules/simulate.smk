@@ -27,6 +27,7 @@ rule compile_kernels:
         "logs/benchmarks/compile_kernels.tsv"
     conda:
         "../envs/crmsim.yaml"
+    threads: 2  # the kernel groups compile in parallel processes (crmsim.warmup)
     script:
         "../scripts/compile_kernels.py"
 
