@@ -16,6 +16,8 @@ import os
 
 #: Longest rendering of a user's value inside a message (a 10 MB value must not become a 10 MB line).
 MAX_VALUE_CHARS = 100
+#: The same for a path: real ones are longer than a value and must be shown whole to be of use
+MAX_PATH_CHARS = 1024
 
 
 def short_repr(value, limit: int = MAX_VALUE_CHARS) -> str:
@@ -61,7 +63,7 @@ class InputPathError(ConfigError):
         self.allowed = cause
         self.path = str(path)
         self.cause = cause
-        ValueError.__init__(self, f"{field}: {short_repr(str(path))}: {cause}")
+        ValueError.__init__(self, f"{field}: {short_repr(str(path), MAX_PATH_CHARS)}: {cause}")
 
 
 class OutputError(CrmsimError, OSError):
@@ -73,7 +75,7 @@ class OutputError(CrmsimError, OSError):
         self.field = field
         self.path = str(path)
         self.cause = cause
-        Exception.__init__(self, f"{field}: {short_repr(str(path))}: {cause}")
+        Exception.__init__(self, f"{field}: {short_repr(str(path), MAX_PATH_CHARS)}: {cause}")
 
     def __str__(self):
         return self.args[0]

@@ -42,7 +42,10 @@ def test_profile_requests_fit_the_stated_node_size(tmp_path):
     sizes = sorted(j["rule_jobs"] for j in groups)
     assert sizes[-1] == prof["group-components"]["sims"] and sum(sizes) > sizes[-1]   # the tiny study: 20 + 1
     assert all(j["cpus"] == 1 for j in groups)      # one simulate job at a time (group_slots)
-    assert all("--cpus-per-task=1" in j["sbatch"] and "--mem" in j["sbatch"] for j in jobs)
+    assert all(f"--cpus-per-task={j['cpus']}" in j["sbatch"] and "--mem" in j["sbatch"] for j in jobs)
+    # the kernel groups compile side by side (crmsim.warmup); everything else asks for one CPU
+    assert sorted({j["cpus"] for j in jobs if j["name"] == "rule compile_kernels"}) == [2]
+    assert all(j["cpus"] == 1 for j in jobs if j["name"] != "rule compile_kernels")
 
 
 @pytest.mark.slow
