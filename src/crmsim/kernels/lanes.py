@@ -222,10 +222,46 @@ def lane_normals6(W, U, row):
         W[(row + 4) * L + j], W[(row + 5) * L + j] = normal_pair_from_words(w4, w5)
 
 
-# The four places navigate_tile draws normals, each its own compiled function (not inlined: one copy of
-# the generator per call site inside navigate_tile made it the largest part of the kernel's compile).
-# Each takes only the uint64 view and derives the float view from it, so the compiler still sees one
-# object and constant rows, and vectorises the lane loop as before.
+@njit(inline="always")
+def lane_normals12(W, U, row_a, row_b):
+    """The next twelve N(0, 1) of each lane's stream: the first six in rows row_a..row_a+5, the next six
+    in rows row_b..row_b+5 (as two ``lane_normals6`` calls, in one lane loop: twice the independent work
+    per pass, which the out-of-order core overlaps; about a tenth less time per normal on AVX2)."""
+    L = LANES
+    for j in range(L):
+        s0 = U[(R_S + 0) * L + j]
+        s1 = U[(R_S + 1) * L + j]
+        s2 = U[(R_S + 2) * L + j]
+        s3 = U[(R_S + 3) * L + j]
+        w0, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w1, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w2, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w3, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w4, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w5, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w6, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w7, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w8, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w9, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w10, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w11, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        U[(R_S + 0) * L + j] = s0
+        U[(R_S + 1) * L + j] = s1
+        U[(R_S + 2) * L + j] = s2
+        U[(R_S + 3) * L + j] = s3
+        W[(row_a + 0) * L + j], W[(row_a + 1) * L + j] = normal_pair_from_words(w0, w1)
+        W[(row_a + 2) * L + j], W[(row_a + 3) * L + j] = normal_pair_from_words(w2, w3)
+        W[(row_a + 4) * L + j], W[(row_a + 5) * L + j] = normal_pair_from_words(w4, w5)
+        W[(row_b + 0) * L + j], W[(row_b + 1) * L + j] = normal_pair_from_words(w6, w7)
+        W[(row_b + 2) * L + j], W[(row_b + 3) * L + j] = normal_pair_from_words(w8, w9)
+        W[(row_b + 4) * L + j], W[(row_b + 5) * L + j] = normal_pair_from_words(w10, w11)
+
+
+# Where navigate_tile draws normals, each its own compiled function (not inlined: one copy of the
+# generator per call site inside navigate_tile made it the largest part of the kernel's compile). Each
+# takes only the uint64 view and derives the float view from it, so the compiler still sees one object
+# and constant rows, and vectorises the lane loop. Per sample a stream gives white 6, then Gauss-Markov 6;
+# an epoch of two samples draws both samples' normals in calls of twelve.
 @njit(fastmath={"contract"})
 def _normals_white_1(U):
     lane_normals6(U.view(np.float64), U, R_Z)
@@ -237,13 +273,42 @@ def _normals_gm_1(U):
 
 
 @njit(fastmath={"contract"})
-def _normals_white_2(U):
-    lane_normals6(U.view(np.float64), U, R_Z + Z_PER_SAMPLE)
+def _normals_white_12(U):
+    lane_normals12(U.view(np.float64), U, R_Z, R_Z + Z_PER_SAMPLE)
 
 
 @njit(fastmath={"contract"})
-def _normals_gm_2(U):
-    lane_normals6(U.view(np.float64), U, R_Z + Z_PER_SAMPLE + 6)
+def _normals_gm_12(U):
+    lane_normals12(U.view(np.float64), U, R_Z + 6, R_Z + Z_PER_SAMPLE + 6)
+
+
+@njit(fastmath={"contract"})
+def _normals_both_1(U):
+    lane_normals12(U.view(np.float64), U, R_Z, R_Z + 6)
+
+
+@njit(fastmath={"contract"})
+def _normals_both_2(U):
+    lane_normals12(U.view(np.float64), U, R_Z + Z_PER_SAMPLE, R_Z + Z_PER_SAMPLE + 6)
+
+
+@njit
+def draw_epoch_normals(U, has_white, has_gm, two):
+    """This epoch's normals of every lane, in each stream's order (see above); rows R_Z.."""
+    if has_white and has_gm:
+        _normals_both_1(U)
+        if two:
+            _normals_both_2(U)
+    elif has_white:
+        if two:
+            _normals_white_12(U)
+        else:
+            _normals_white_1(U)
+    elif has_gm:
+        if two:
+            _normals_gm_12(U)
+        else:
+            _normals_gm_1(U)
 
 
 @njit(inline="always")
@@ -565,14 +630,7 @@ def navigate_tile(truth, draws, settings, out, ET, lane_draw):
         # --- noise of this epoch, in each stream's order: per sample white 6, then Gauss-Markov 6
         # (constant rows at every call: a runtime row would hide from the compiler that the
         # normals' rows never overlap the generator state, and the loop would stay scalar)
-        if has_white:
-            _normals_white_1(U)
-        if has_gm:
-            _normals_gm_1(U)
-        if two and has_white:
-            _normals_white_2(U)
-        if two and has_gm:
-            _normals_gm_2(U)
+        draw_epoch_normals(U, has_white, has_gm, two)
         # ideal increments of the epoch, shared by all lanes
         d1x, d1y, d1z = dth[k, 0], dth[k, 1], dth[k, 2]
         u1x, u1y, u1z = dv[k, 0], dv[k, 1], dv[k, 2]
