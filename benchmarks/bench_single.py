@@ -39,6 +39,17 @@ def compile_times():
     return base, cold, statistics.median(cached)
 
 
+def parallel_compile_time():
+    """Cold compile as the workflow's compile_kernels job does it: the kernel groups side by side
+    (crmsim.warmup.compile_all, two processes); None where crmsim has no warmup module."""
+    try:
+        import crmsim.warmup  # noqa: F401
+    except ImportError:
+        return None
+    with tempfile.TemporaryDirectory() as cache:
+        return _time_process("from crmsim import warmup; warmup.compile_all(2)", dict(os.environ, NUMBA_CACHE_DIR=cache))
+
+
 def run_times(reps: int):
     from crmsim import imu, platform, run, trajectory
 
@@ -76,6 +87,9 @@ def main():
         base, cold, cached = compile_times()
         print(f"import only: {base:.2f} s; cold compile + import: {cold:.2f} s; cached load + import: {cached:.2f} s "
               f"(kernel compile ~{cold - base:.2f} s, cached kernel load ~{cached - base:.2f} s)")
+        par = parallel_compile_time()
+        if par is not None:
+            print(f"cold compile of the kernel groups in 2 processes (crmsim.warmup, as compile_kernels): {par:.2f} s")
     print(f"{'trajectory':<15}{'samples':>9}{'truth ns/s':>12}{'nav ns/s':>10}{'fused ns/s':>12}   (medians of {args.reps}, paper_table1 IMU, CRM 60/120, 1 kHz)")
     for name, n, a, b, c in run_times(args.reps):
         print(f"{name:<15}{n:>9}{a:>12.1f}{b:>10.1f}{c:>12.1f}")
