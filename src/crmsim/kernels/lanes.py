@@ -192,34 +192,45 @@ def load9(W, row, j):
 
 
 @njit(inline="always")
+def _six_words(s0, s1, s2, s3):
+    """Six xoshiro256** steps from the state (s0..s3): (w0, ..., w5, s0, s1, s2, s3)."""
+    w0, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+    w1, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+    w2, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+    w3, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+    w4, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+    w5, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+    return w0, w1, w2, w3, w4, w5, s0, s1, s2, s3
+
+
+@njit(inline="always")
+def _three_pairs(W, row, j, w0, w1, w2, w3, w4, w5):
+    """W[(row + m) * LANES + j], m = 0..5 = the three normal pairs of six words."""
+    L = LANES
+    W[(row + 0) * L + j], W[(row + 1) * L + j] = normal_pair_from_words(w0, w1)
+    W[(row + 2) * L + j], W[(row + 3) * L + j] = normal_pair_from_words(w2, w3)
+    W[(row + 4) * L + j], W[(row + 5) * L + j] = normal_pair_from_words(w4, w5)
+
+
+@njit(inline="always")
 def lane_normals6(W, U, row):
     """W[(row + m) * LANES + lane], m = 0..5 = the next six N(0, 1) of each lane's stream (three pairs).
 
     All lanes at once (vectorised: W and U are the work buffer and its uint64
     view, so the compiler sees one object); the same words and arithmetic as
     ``rng.normal_pair``, so the variates are exactly the scalar generator's.
-    The six steps are written out: a loop over them would stay a loop inside
-    the lane loop, and the lane loop would not vectorise.
+    The six steps are written out (``_six_words``): a loop over them would stay
+    a loop inside the lane loop, and the lane loop would not vectorise.
     """
     L = LANES
     for j in range(L):
-        s0 = U[(R_S + 0) * L + j]
-        s1 = U[(R_S + 1) * L + j]
-        s2 = U[(R_S + 2) * L + j]
-        s3 = U[(R_S + 3) * L + j]
-        w0, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w1, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w2, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w3, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w4, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w5, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w0, w1, w2, w3, w4, w5, s0, s1, s2, s3 = _six_words(
+            U[(R_S + 0) * L + j], U[(R_S + 1) * L + j], U[(R_S + 2) * L + j], U[(R_S + 3) * L + j])
         U[(R_S + 0) * L + j] = s0
         U[(R_S + 1) * L + j] = s1
         U[(R_S + 2) * L + j] = s2
         U[(R_S + 3) * L + j] = s3
-        W[(row + 0) * L + j], W[(row + 1) * L + j] = normal_pair_from_words(w0, w1)
-        W[(row + 2) * L + j], W[(row + 3) * L + j] = normal_pair_from_words(w2, w3)
-        W[(row + 4) * L + j], W[(row + 5) * L + j] = normal_pair_from_words(w4, w5)
+        _three_pairs(W, row, j, w0, w1, w2, w3, w4, w5)
 
 
 @njit(inline="always")
@@ -229,32 +240,15 @@ def lane_normals12(W, U, row_a, row_b):
     per pass, which the out-of-order core overlaps; about a tenth less time per normal on AVX2)."""
     L = LANES
     for j in range(L):
-        s0 = U[(R_S + 0) * L + j]
-        s1 = U[(R_S + 1) * L + j]
-        s2 = U[(R_S + 2) * L + j]
-        s3 = U[(R_S + 3) * L + j]
-        w0, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w1, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w2, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w3, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w4, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w5, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w6, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w7, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w8, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w9, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w10, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        w11, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        w0, w1, w2, w3, w4, w5, s0, s1, s2, s3 = _six_words(
+            U[(R_S + 0) * L + j], U[(R_S + 1) * L + j], U[(R_S + 2) * L + j], U[(R_S + 3) * L + j])
+        w6, w7, w8, w9, w10, w11, s0, s1, s2, s3 = _six_words(s0, s1, s2, s3)
         U[(R_S + 0) * L + j] = s0
         U[(R_S + 1) * L + j] = s1
         U[(R_S + 2) * L + j] = s2
         U[(R_S + 3) * L + j] = s3
-        W[(row_a + 0) * L + j], W[(row_a + 1) * L + j] = normal_pair_from_words(w0, w1)
-        W[(row_a + 2) * L + j], W[(row_a + 3) * L + j] = normal_pair_from_words(w2, w3)
-        W[(row_a + 4) * L + j], W[(row_a + 5) * L + j] = normal_pair_from_words(w4, w5)
-        W[(row_b + 0) * L + j], W[(row_b + 1) * L + j] = normal_pair_from_words(w6, w7)
-        W[(row_b + 2) * L + j], W[(row_b + 3) * L + j] = normal_pair_from_words(w8, w9)
-        W[(row_b + 4) * L + j], W[(row_b + 5) * L + j] = normal_pair_from_words(w10, w11)
+        _three_pairs(W, row_a, j, w0, w1, w2, w3, w4, w5)
+        _three_pairs(W, row_b, j, w6, w7, w8, w9, w10, w11)
 
 
 # Where navigate_tile draws normals, each its own compiled function (not inlined: one copy of the
