@@ -111,7 +111,7 @@ def neg_log_unit(w):
     m = bits_to_f64(mant | _EXP_HALF) if big else m        # m in [sqrt(1/2), sqrt(2))
     f = m - 1.0                                            # exact (Sterbenz)
     # e = (exponent field of k) - 1023 - 53 (+ 1 when m was halved), all small integers: exact
-    ef = small_u64_to_f64(b >> np.uint64(52)) - (1076.0 - 1.0 if big else 1076.0)
+    ef = small_u64_to_f64(b >> np.uint64(52)) - (1075.0 if big else 1076.0)
     s = f / (2.0 + f)
     z = s * s
     p = horner(z, _ATANH)
