@@ -205,3 +205,14 @@ def test_ballistic_flight_is_shared_across_schemes_and_never_aliased():
     n, _ = ktruth.ballistic_integrate(V0, np.array([st.lat, st.lon, st.h]), 1e-3, n_max, earth.model_flag(b.earth),
                                       run._ballistic_params(traj), vel, pos)
     assert np.array_equal(b.vel, vel[: b.n + 1]) and np.array_equal(b.pos, pos[: b.n + 1])
+
+
+def test_too_many_switches_within_one_sample_is_a_config_error(stationary):
+    """The truth integrates a sample in at most MAX_PIECES_PER_SAMPLE smooth pieces; more switches than that
+    (here a custom program of 2 us segments at 1 kHz) is refused by name, before any work."""
+    from crmsim.errors import ConfigError
+    from crmsim.kernels.truth import MAX_PIECES_PER_SAMPLE
+    seg = {"duration_s": 2e-6, "rate_a_dps": 60.0, "rate_b_dps": 0.0}
+    sch = platform.make_scheme("custom", custom=[seg, dict(seg, rate_a_dps=-60.0)])
+    with pytest.raises(ConfigError, match=f"fewer than {MAX_PIECES_PER_SAMPLE} per sample"):
+        run.build_truth(stationary, sch, 1000.0, 0.01)

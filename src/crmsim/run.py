@@ -206,11 +206,23 @@ def build_truth(trajectory: Trajectory, scheme: Scheme, rate_hz: float = DEFAULT
     prog_a, prog_b, switches = scheme.programs(n * h)
     if switches.size:
         bnd = np.unique(np.concatenate([bnd, switches]))
+    _check_switch_density(bnd, h)
     ktruth.generate_truth(krec.Motion(kind, seg_t0, v0, acc, att0, rate, bnd, bp, pos0), h, n, model,
                           krec.PlatformProgram(*prog_a, scheme.motor_a.ripple),
                           krec.PlatformProgram(*prog_b, scheme.motor_b.ripple), scheme.decoupled,
                           krec.TruthOut(att, vel, pos, enc, dth, dv))
     return Truth(tr, scheme, rate_hz, earth_model, att, vel, pos, enc, dth, dv, flight_time)
+
+
+def _check_switch_density(bnd: np.ndarray, h: float) -> None:
+    """The truth kernel integrates a sample interval in at most MAX_PIECES_PER_SAMPLE smooth pieces."""
+    if bnd.size:
+        most = int(np.bincount(np.floor(bnd / h).astype(np.int64)).max())
+        if most >= ktruth.MAX_PIECES_PER_SAMPLE:
+            raise ConfigError("scheme", f"{most} segment switches (trajectory and platform programs) within one "
+                              f"{1e3 * h:g} ms sample",
+                              f"fewer than {ktruth.MAX_PIECES_PER_SAMPLE} per sample: program segments (custom "
+                              f"durations, reversal ramps) of at least 1/{ktruth.MAX_PIECES_PER_SAMPLE} of a sample")
 
 
 def encoder_model(scheme: Scheme) -> np.ndarray:

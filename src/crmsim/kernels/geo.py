@@ -43,9 +43,15 @@ def radii_sc(sl):
 @njit(inline="always")
 def gravity(lat, h, model):
     """Magnitude of normal gravity (m/s^2), pointing down (-U)."""
+    return gravity_sc(math.sin(lat), h, model)
+
+
+@njit(inline="always")
+def gravity_sc(sl, h, model):
+    """Normal gravity (m/s^2) from sin(lat) and height h (m)."""
     if model == EARTH_SIMPLIFIED:
         return G_SIMPLIFIED
-    s2 = math.sin(lat) ** 2
+    s2 = sl ** 2
     g0 = GE * (1.0 + K_SOMIGLIANA * s2) / math.sqrt(1.0 - E2 * s2)
     return g0 * (1.0 - 2.0 / A * (1.0 + F + M_RATIO - 2.0 * F * s2) * h + 3.0 * h * h / (A * A))
 
@@ -77,10 +83,14 @@ def position_rates(lat, h, vE, vN, vU):
 @njit(inline="always")
 def rates_tuple(lat, h, vE, vN, model):
     """(w_ie E, N, U, w_en E, N, U) as scalars (rad/s); no array allocation in hot loops."""
+    return rates_tuple_sc(math.sin(lat), math.cos(lat), h, vE, vN, model)
+
+
+@njit(inline="always")
+def rates_tuple_sc(sl, cl, h, vE, vN, model):
+    """rates_tuple from sin and cos of the latitude (no trig call)."""
     if model == EARTH_SIMPLIFIED:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    sl = math.sin(lat)
-    cl = math.cos(lat)
     w = 1.0 - E2 * sl * sl
     rn = A / math.sqrt(w)
     rm = rn * (1.0 - E2) / w

@@ -191,10 +191,17 @@ def rot_series(c, s, x):
 
     Truncation after x^8 / x^9: the first omitted terms are below x^10/10! < 3e-20.
     """
+    cx, sx = series_cos_sin(x)
+    return c * cx - s * sx, s * cx + c * sx
+
+
+@njit(inline="always")
+def series_cos_sin(x):
+    """(cos x, sin x) by their series for |x| < ROT_SERIES_MAX (rad); no branch, no trig."""
     x2 = x * x
     cx = 1.0 - 0.5 * x2 * (1.0 - x2 * _R12 * (1.0 - x2 * _R30 * (1.0 - x2 * _R56)))
     sx = x * (1.0 - x2 * _R6 * (1.0 - x2 * _R20 * (1.0 - x2 * _R42 * (1.0 - x2 * _R72))))
-    return c * cx - s * sx, s * cx + c * sx
+    return cx, sx
 
 
 @njit(inline="always")

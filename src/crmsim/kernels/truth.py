@@ -26,8 +26,9 @@ import math
 import numpy as np
 
 from .._jit import njit
-from .geo import gravity, position_rates, radii_sc, rates_tuple
+from .geo import gravity, gravity_sc, position_rates, radii_sc, rates_tuple, rates_tuple_sc
 from .rotation import rot_small as _rot_small
+from .trig import sincos, sincos_rows, small_sincos_rows
 
 KIND_SEGMENTS = 0
 KIND_BALLISTIC = 1
@@ -49,9 +50,6 @@ _R_AIR = 287.05287     # J/(kg K)
 _G_ISA = 9.80665
 _ISA_EXP = _G_ISA / (_R_AIR * _LAPSE)
 
-# Gauss-Legendre 3-point nodes and weights on [-1, 1]
-_GL_X = np.array([-math.sqrt(0.6), 0.0, math.sqrt(0.6)])
-_GL_W = np.array([5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0])
 
 
 @njit(inline="always")
@@ -140,41 +138,12 @@ def ballistic_integrate(V0, pos0, h, n_max, model, bp, vel, pos):
 
 
 @njit(inline="always")
-def _segment_index(seg_t0, t):
-    n = seg_t0.shape[0] - 1
-    i = np.searchsorted(seg_t0, t, side="right") - 1
-    if i < 0:
-        i = 0
-    if i > n - 1:
-        i = n - 1
+def _advance(t0s, i, last, t):
+    """Segment index of time t, given that of an earlier time: the last i <= ``last`` with t0s[i] <= t
+    (searchsorted(t0s, t, side="right") - 1 kept >= 0, for non-decreasing t)."""
+    while i < last and t0s[i + 1] <= t:
+        i += 1
     return i
-
-
-@njit(inline="always")
-def segment_motion(t, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vdot):
-    """Closed-form motion of a segment trajectory at time t.
-
-    euler = (theta, gamma, psi), erate their time derivatives (rad, rad/s),
-    V = speed * forward axis (ENU m/s), Vdot its derivative (m/s^2).
-    """
-    i = _segment_index(seg_t0, t)
-    tau = t - seg_t0[i]
-    for j in range(3):
-        erate[j] = seg_rate[i, j]
-        euler[j] = seg_att0[i, j] + seg_rate[i, j] * tau
-    a = seg_a[i]
-    v = seg_v0[i] + a * tau
-    th, ps = euler[0], euler[2]
-    dth, dps = erate[0], erate[2]
-    ct, st = math.cos(th), math.sin(th)
-    cp, sp = math.cos(ps), math.sin(ps)
-    ux, uy, uz = -sp * ct, cp * ct, st
-    V[0] = v * ux
-    V[1] = v * uy
-    V[2] = v * uz
-    Vdot[0] = a * ux + v * (-cp * ct * dps + sp * st * dth)
-    Vdot[1] = a * uy + v * (-sp * ct * dps - cp * st * dth)
-    Vdot[2] = a * uz + v * (ct * dth)
 
 
 @njit(inline="always")
@@ -201,79 +170,6 @@ def _pos_rates_sc(sl, cl, h, vE, vN, vU):
     return vN / (rm + h), vE / ((rn + h) * cl), vU
 
 
-@njit
-def segment_positions(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, pos0, h, n, pos):
-    """RK4 integration of (lat, lon, h) with the analytic segment velocity.
-
-    Each sample interval is split at the segment boundaries ``bnd`` (sorted) so
-    that every RK4 step sees smooth motion.
-    """
-    euler = np.empty(3)
-    erate = np.empty(3)
-    V = np.empty(3)
-    Vd = np.empty(3)
-    y = np.empty(3)
-    y[:] = pos0
-    pos[0, :] = pos0
-    ib = 0
-    nb = bnd.shape[0]
-    k1 = np.empty(3)
-    k2 = np.empty(3)
-    k3 = np.empty(3)
-    k4 = np.empty(3)
-    V1 = np.empty(3)
-    segment_motion(0.0, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V1, Vd)
-    for k in range(n):
-        ta = k * h
-        tb = (k + 1) * h
-        while ib < nb and bnd[ib] <= ta:
-            ib += 1
-        t0 = ta
-        j = ib
-        while True:
-            t1 = _piece_end(bnd, j, tb)
-            dt = t1 - t0
-            if dt > 0.0:
-                # V(t0) is the previous step's V(t1): the velocity is continuous across segments
-                sl0 = math.sin(y[0])
-                cl0 = math.cos(y[0])
-                k1[0], k1[1], k1[2] = _pos_rates_sc(sl0, cl0, y[2], V1[0], V1[1], V1[2])
-                tm = t0 + 0.5 * dt
-                segment_motion(tm, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vd)
-                cl, sl = _rot_small(cl0, sl0, 0.5 * dt * k1[0])
-                k2[0], k2[1], k2[2] = _pos_rates_sc(sl, cl, y[2] + 0.5 * dt * k1[2], V[0], V[1], V[2])
-                cl, sl = _rot_small(cl0, sl0, 0.5 * dt * k2[0])
-                k3[0], k3[1], k3[2] = _pos_rates_sc(sl, cl, y[2] + 0.5 * dt * k2[2], V[0], V[1], V[2])
-                segment_motion(t1, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V1, Vd)
-                cl, sl = _rot_small(cl0, sl0, dt * k3[0])
-                k4[0], k4[1], k4[2] = _pos_rates_sc(sl, cl, y[2] + dt * k3[2], V1[0], V1[1], V1[2])
-                for i in range(3):
-                    y[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-            if t1 >= tb:
-                break
-            t0 = t1
-            j += 1
-        pos[k + 1, :] = y
-
-
-@njit(inline="always")
-def _ballistic_motion(t, k, s, h, vel, pos, acc, prate, model, bp, euler, erate, V, Vdot, lh):
-    """Ballistic state at t = (k + s) h inside sample interval k.
-
-    Velocity and (lat, h) are cubic Hermite interpolants of the stored RK4
-    states (acc, prate: their derivatives at the samples); the acceleration at
-    the node is the physics evaluated at the node state.
-    """
-    for i in range(3):
-        V[i] = _hermite(vel[k, i], vel[k + 1, i], acc[k, i], acc[k + 1, i], h, s)
-    lat = _hermite(pos[k, 0], pos[k + 1, 0], prate[k, 0], prate[k + 1, 0], h, s)
-    hh = _hermite(pos[k, 2], pos[k + 1, 2], prate[k, 2], prate[k + 1, 2], h, s)
-    lh[0] = lat
-    lh[1] = hh
-    Vdot[0], Vdot[1], Vdot[2] = ballistic_accel_xyz(V[0], V[1], V[2], lat, hh, model, bp)
-    _velocity_attitude(t, V, Vdot, bp, euler, erate)
-
-
 @njit(inline="always")
 def _velocity_attitude(t, V, Vdot, bp, euler, erate):
     """Attitude along the velocity (zero angle of attack) and its rates; roll from the spin law."""
@@ -289,6 +185,7 @@ def _velocity_attitude(t, V, Vdot, bp, euler, erate):
     c = bp[BP_SPIN_DECAY]
     euler[1] = bp[BP_GAMMA0] + p0 * t - 0.5 * c * t * t
     erate[1] = p0 - c * t
+
 
 
 # Platform angle programs: per platform, segments of constant angular acceleration
@@ -308,7 +205,12 @@ def _prog_index(p_t0, t):
 @njit(inline="always")
 def prog_angle(p_t0, p_th0, p_w0, p_acc, rip, t):
     """(angle, rate) of a platform program at time t (rad, rad/s)."""
-    i = _prog_index(p_t0, t)
+    return _prog_angle_at(p_t0, p_th0, p_w0, p_acc, rip, _prog_index(p_t0, t), t)
+
+
+@njit(inline="always")
+def _prog_angle_at(p_t0, p_th0, p_w0, p_acc, rip, i, t):
+    """prog_angle at time t inside program segment i."""
     tau = t - p_t0[i]
     ang = p_th0[i] + p_w0[i] * tau + 0.5 * p_acc[i] * tau * tau
     rate = p_w0[i] + p_acc[i] * tau
@@ -377,6 +279,399 @@ def _sensor_trig(ct, st, cg, sg, cp, sp, dth, dga, dps, vE, vN, vU, aE, aN, aU,
 
 
 @njit
+def split_pieces(bnd, h, n):
+    """The quadrature pieces: sample intervals [k h, (k + 1) h] cut at the interior times ``bnd`` (s, sorted).
+
+    Returns (piece_k, t0, t1): the interval of each piece of positive length and its start and end
+    (s), in time order, so that every piece sees smooth motion and a constant platform program.
+    """
+    nb = bnd.shape[0]
+    piece_k = np.empty(n + nb, np.int64)
+    piece_t0 = np.empty(n + nb)
+    piece_t1 = np.empty(n + nb)
+    p = 0
+    ib = 0
+    for k in range(n):
+        ta = k * h
+        tb = (k + 1) * h
+        while ib < nb and bnd[ib] <= ta:
+            ib += 1
+        t0 = ta
+        j = ib
+        while True:
+            t1 = _piece_end(bnd, j, tb)
+            if 0.5 * (t1 - t0) > 0.0:
+                piece_k[p] = k
+                piece_t0[p] = t0
+                piece_t1[p] = t1
+                p += 1
+            if t1 >= tb:
+                break
+            t0 = t1
+            j += 1
+    return piece_k[:p], piece_t0[:p], piece_t1[:p]
+
+
+# How generate_truth works on a block of pieces (whole sample intervals, at most _W pieces):
+# 1. a scalar pass writes each piece's angles and rates at its Gauss-Legendre nodes (the angle at the
+#    middle node, the change from it to each node) into rows of the block;
+# 2. kernels.trig evaluates their sines and cosines row by row, four lanes at a time: the middle-node
+#    angles by trig.sincos, the changes by the short series of rotation.rot_small;
+# 3. (segment trajectories) RK4 positions, then everything at the samples the block completes;
+# 4. a pass without branches or calls evaluates the rate and specific force at the nodes: it
+#    vectorises across pieces; the node values are then summed into the increments in time order.
+SPIN_LIBM_RATE = 1.0            # rad/s: roll rate from which the roll, A and B angles' trig is libm's (below)
+_XQ = (-1.0, 0.0, 1.0)          # 3-point Gauss-Legendre nodes on [-1, 1], in units of sqrt(3/5)
+_WQ = (5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0)   # and their weights
+
+# angle rows (of _ANG, _SIN, _COS below)
+_A_GA, _A_AL, _A_BE = 0, 1, 2   # roll, platform A and platform B angle at the middle node (rad)
+_A_TH, _A_PS = 3, 4             # segments: pitch and yaw at the middle node (rad)
+_A_NODE = 5                     # + 3 q + (0, 1, 2): change of roll, A, B from the middle node to node q (rad)
+_A_SNODE = 14                   # + 2 q + (0, 1): segments: change of pitch, yaw to node q (rad)
+_N_ANG = 20
+# rows of the other per-piece inputs (of _PIN)
+_P_MID, _P_D, _P_HALF = 0, 1, 2     # middle time, node offset, half length (s)
+_P_NODE = 3                         # + 3 q + (0, 1, 2): d(alpha)/dt, d(beta)/dt, d(gamma)/dt at node q (rad/s)
+_P_TA = 12                          # start of the piece's sample interval, k h (s)
+_P_DTH, _P_DPS, _P_V, _P_A = 13, 14, 15, 16   # segments: pitch, yaw rate; speed at the middle; acceleration
+_N_PIN = 17
+# rows of the per-sample table: g, w_ie (3), w_en (3), air density, and (ballistic) V and dV/dt (3 each)
+_S_G, _S_IE, _S_EN, _S_RHO, _S_VEL, _S_ACC = 0, 1, 4, 7, 8, 11
+_N_SAMP = 14
+
+# The block: one flat array of rows of _W columns (a column per piece), so that every row lies a
+# constant distance from every other and the node passes need no run-time aliasing checks to vectorise.
+_W = 320                        # columns: pieces per block (a block ends where a sample interval ends)
+MAX_PIECES_PER_SAMPLE = _W      # quadrature pieces of one sample interval: at most _W - 1 switches in it
+_ANG = 0                        # per-piece angles (_A_* rows)
+_SIN = _ANG + _N_ANG            # their sines
+_COS = _SIN + _N_ANG            # and cosines
+_PIN = _COS + _N_ANG            # other per-piece inputs (_P_* rows)
+_PK = _PIN + _N_PIN             # the sample table at both ends of each piece's interval (_gather_samples)
+_POUT = _PK + 2 * _N_SAMP       # weighted rate (3) and specific force (3) at each of the three nodes
+_EANG = _POUT + 18              # segments, at each piece end: pitch, yaw, roll, speed
+_ESIN = _EANG + 4               # sines and cosines of that pitch and yaw
+_ECOS = _ESIN + 2
+_N_ROWS = _ECOS + 2
+
+
+@njit(inline="always")
+def _rot(c, s, cx, sx):
+    """(cos(a + x), sin(a + x)) from cos, sin of a and of x."""
+    return c * cx - s * sx, s * cx + c * sx
+
+
+@njit(inline="always")
+def _put_slow(samp, k, sl, cl, hgt, vE, vN, model):
+    """Gravity and the Earth and transport rates at sample k from sin, cos of its latitude."""
+    samp[_S_G, k] = gravity_sc(sl, hgt, model)
+    (samp[_S_IE, k], samp[_S_IE + 1, k], samp[_S_IE + 2, k], samp[_S_EN, k], samp[_S_EN + 1, k],
+     samp[_S_EN + 2, k]) = rates_tuple_sc(sl, cl, hgt, vE, vN, model)
+
+
+@njit
+def _piece_inputs(motion, prog_a, prog_b, decoupled, gamma0, h, piece_k, piece_t0, piece_t1, p0, m, idx, blk):
+    """Step 1 for pieces p0 .. p0 + m - 1 (columns 0 .. m - 1 of the _ANG and _PIN rows of ``blk``).
+
+    idx = running (segment, program A, program B) indices, carried from block to block.
+    """
+    kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos0 = motion
+    pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
+    pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
+    spin_decay = bp[BP_SPIN_DECAY]
+    gl_d = math.sqrt(0.6)
+    last_seg = seg_t0.shape[0] - 2
+    for c in range(m):
+        t0 = piece_t0[p0 + c]
+        t1 = piece_t1[p0 + c]
+        half = 0.5 * (t1 - t0)
+        mid = 0.5 * (t1 + t0)
+        d = half * gl_d
+        idx[1] = _advance(pa_t0, idx[1], pa_t0.shape[0] - 1, mid)
+        idx[2] = _advance(pb_t0, idx[2], pb_t0.shape[0] - 1, mid)
+        ia, ib = idx[1], idx[2]
+        dth_r = 0.0
+        dps_r = 0.0
+        if kind == KIND_SEGMENTS:
+            idx[0] = _advance(seg_t0, idx[0], last_seg, mid)
+            i = idx[0]
+            tau = mid - seg_t0[i]
+            dth_r, dga_r, dps_r = seg_rate[i, 0], seg_rate[i, 1], seg_rate[i, 2]
+            ga_m = seg_att0[i, 1] + dga_r * tau
+            ga_rate_m = dga_r
+            blk[(_ANG + _A_TH) * _W + c] = seg_att0[i, 0] + dth_r * tau
+            blk[(_ANG + _A_PS) * _W + c] = seg_att0[i, 2] + dps_r * tau
+            blk[(_PIN + _P_DTH) * _W + c] = dth_r
+            blk[(_PIN + _P_DPS) * _W + c] = dps_r
+            blk[(_PIN + _P_V) * _W + c] = seg_v0[i] + seg_a[i] * tau
+            blk[(_PIN + _P_A) * _W + c] = seg_a[i]
+        else:
+            ga_m = bp[BP_GAMMA0] + bp[BP_SPIN0] * mid - 0.5 * spin_decay * mid * mid
+            ga_rate_m = bp[BP_SPIN0] - spin_decay * mid
+        al_p, _ = _prog_angle_at(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, ia, mid)
+        be_m, _ = _prog_angle_at(pb_t0, pb_th0, pb_w0, pb_acc, rip_b, ib, mid)
+        blk[(_ANG + _A_GA) * _W + c] = ga_m
+        blk[(_ANG + _A_AL) * _W + c] = al_p - (ga_m - gamma0) if decoupled else al_p
+        blk[(_ANG + _A_BE) * _W + c] = be_m
+        blk[(_PIN + _P_MID) * _W + c] = mid
+        blk[(_PIN + _P_TA) * _W + c] = piece_k[p0 + c] * h
+        blk[(_PIN + _P_D) * _W + c] = d
+        blk[(_PIN + _P_HALF) * _W + c] = half
+        for q in range(3):
+            delta = _XQ[q] * d
+            if kind == KIND_SEGMENTS:
+                dgam = ga_rate_m * delta
+                dga_node = ga_rate_m
+                blk[(_ANG + _A_SNODE + 2 * q) * _W + c] = dth_r * delta
+                blk[(_ANG + _A_SNODE + 2 * q + 1) * _W + c] = dps_r * delta
+            else:
+                dgam = ga_rate_m * delta - 0.5 * spin_decay * delta * delta
+                dga_node = ga_rate_m - spin_decay * delta
+            dal, dalpha = prog_step(pa_t0, pa_w0, pa_acc, rip_a, ia, mid, delta)
+            dbe, dbeta = prog_step(pb_t0, pb_w0, pb_acc, rip_b, ib, mid, delta)
+            if decoupled:
+                dal -= dgam
+                dalpha -= dga_node
+            blk[(_ANG + _A_NODE + 3 * q) * _W + c] = dgam
+            blk[(_ANG + _A_NODE + 3 * q + 1) * _W + c] = dal
+            blk[(_ANG + _A_NODE + 3 * q + 2) * _W + c] = dbe
+            blk[(_PIN + _P_NODE + 3 * q) * _W + c] = dalpha
+            blk[(_PIN + _P_NODE + 3 * q + 1) * _W + c] = dbeta
+            blk[(_PIN + _P_NODE + 3 * q + 2) * _W + c] = dga_node
+
+
+@njit
+def _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_k, piece_t0, piece_t1, p0, m,
+                     blk, idx, state, out, samp):
+    """Step 3 of a segment trajectory: RK4 positions over pieces p0 .. p0 + m - 1, and at each sample
+    they complete the attitude, velocity, position, platform angles and the Earth terms (``samp``).
+
+    The velocity at the ends of the pieces comes from the segment table (its trig through sincos_rows
+    like the nodes'); at the middle it is the middle node's.  ``state`` carries, from block to block,
+    (lat, lon, h), the velocity at the current time and sin, cos of the latitude.
+    """
+    kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos0 = motion
+    pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
+    pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
+    att, vel, pos, enc, dth, dv = out
+    last_seg = seg_t0.shape[0] - 2
+    for c in range(m):                       # pitch and yaw at every piece end
+        t1 = piece_t1[p0 + c]
+        idx[3] = _advance(seg_t0, idx[3], last_seg, t1)
+        i = idx[3]
+        tau = t1 - seg_t0[i]
+        blk[(_EANG + 0) * _W + c] = seg_att0[i, 0] + seg_rate[i, 0] * tau
+        blk[(_EANG + 1) * _W + c] = seg_att0[i, 2] + seg_rate[i, 2] * tau
+        blk[(_EANG + 2) * _W + c] = seg_att0[i, 1] + seg_rate[i, 1] * tau
+        blk[(_EANG + 3) * _W + c] = seg_v0[i] + seg_a[i] * tau
+    sincos_rows(blk, _EANG * _W, _ESIN * _W, _ECOS * _W, 2, m, _W)
+    lat, lon, hgt, vE0, vN0, vU0, sl0, cl0 = (state[0], state[1], state[2], state[3], state[4], state[5],
+                                            state[6], state[7])
+    for c in range(m):
+        p = p0 + c
+        dt = piece_t1[p] - piece_t0[p]
+        ct, st, cp, sp = blk[(_COS + _A_TH) * _W + c], blk[(_SIN + _A_TH) * _W + c], blk[(_COS + _A_PS) * _W + c], blk[(_SIN + _A_PS) * _W + c]
+        v = blk[(_PIN + _P_V) * _W + c]
+        vEm, vNm, vUm = v * (-sp * ct), v * (cp * ct), v * st
+        ct, st, cp, sp = blk[(_ECOS + 0) * _W + c], blk[(_ESIN + 0) * _W + c], blk[(_ECOS + 1) * _W + c], blk[(_ESIN + 1) * _W + c]
+        v = blk[(_EANG + 3) * _W + c]
+        vE1, vN1, vU1 = v * (-sp * ct), v * (cp * ct), v * st
+        k1a, k1b, k1c = _pos_rates_sc(sl0, cl0, hgt, vE0, vN0, vU0)
+        cl, sl = _rot_small(cl0, sl0, 0.5 * dt * k1a)
+        k2a, k2b, k2c = _pos_rates_sc(sl, cl, hgt + 0.5 * dt * k1c, vEm, vNm, vUm)
+        cl, sl = _rot_small(cl0, sl0, 0.5 * dt * k2a)
+        k3a, k3b, k3c = _pos_rates_sc(sl, cl, hgt + 0.5 * dt * k2c, vEm, vNm, vUm)
+        cl, sl = _rot_small(cl0, sl0, dt * k3a)
+        k4a, k4b, k4c = _pos_rates_sc(sl, cl, hgt + dt * k3c, vE1, vN1, vU1)
+        lat += dt / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
+        lon += dt / 6.0 * (k1b + 2.0 * k2b + 2.0 * k3b + k4b)
+        hgt += dt / 6.0 * (k1c + 2.0 * k2c + 2.0 * k3c + k4c)
+        vE0, vN0, vU0 = vE1, vN1, vU1
+        sl0 = math.sin(lat)
+        cl0 = math.cos(lat)
+        if p + 1 == piece_k.shape[0] or piece_k[p + 1] != piece_k[p]:   # the end of interval k: sample k + 1
+            k = piece_k[p] + 1
+            t = k * h
+            pos[k, 0], pos[k, 1], pos[k, 2] = lat, lon, hgt
+            vel[k, 0], vel[k, 1], vel[k, 2] = vE1, vN1, vU1
+            att[k, 0], att[k, 1], att[k, 2] = blk[(_EANG + 0) * _W + c], blk[(_EANG + 2) * _W + c], blk[(_EANG + 1) * _W + c]
+            _put_slow(samp, k, sl0, cl0, hgt, vE1, vN1, model)
+            _put_encoders(prog_a, prog_b, decoupled, gamma0, idx, t, att[k, 1], enc, k)
+    state[0], state[1], state[2], state[3], state[4], state[5], state[6], state[7] = (
+        lat, lon, hgt, vE0, vN0, vU0, sl0, cl0)
+
+
+@njit(inline="always")
+def _put_encoders(prog_a, prog_b, decoupled, gamma0, idx, t, gamma, enc, k):
+    """True platform angles at sample k (time t, roll gamma); idx[4], idx[5]: running program indices."""
+    pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
+    pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
+    idx[4] = _advance(pa_t0, idx[4], pa_t0.shape[0] - 1, t)
+    idx[5] = _advance(pb_t0, idx[5], pb_t0.shape[0] - 1, t)
+    al_p, _ = _prog_angle_at(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, idx[4], t)
+    be_p, _ = _prog_angle_at(pb_t0, pb_th0, pb_w0, pb_acc, rip_b, idx[5], t)
+    enc[k, 0] = al_p - (gamma - gamma0) if decoupled else al_p
+    enc[k, 1] = be_p
+
+
+@njit
+def _ballistic_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, n, idx, out, samp):
+    """Attitude, platform angles, acceleration and the Earth and air terms at the samples of a flight."""
+    bp = motion.bp
+    att, vel, pos, enc, dth, dv = out
+    euler = np.empty(3)
+    erate = np.empty(3)
+    Vd = np.empty(3)
+    for k in range(n + 1):
+        t = k * h
+        Vd[0], Vd[1], Vd[2] = ballistic_accel_xyz(vel[k, 0], vel[k, 1], vel[k, 2], pos[k, 0], pos[k, 2], model, bp)
+        _velocity_attitude(t, vel[k], Vd, bp, euler, erate)
+        att[k, :] = euler
+        for i in range(3):
+            samp[_S_VEL + i, k] = vel[k, i]
+            samp[_S_ACC + i, k] = Vd[i]
+        samp[_S_RHO, k] = air_density(pos[k, 2], bp)
+        _put_slow(samp, k, math.sin(pos[k, 0]), math.cos(pos[k, 0]), pos[k, 2], vel[k, 0], vel[k, 1], model)
+        _put_encoders(prog_a, prog_b, decoupled, gamma0, idx, t, euler[1], enc, k)
+
+
+@njit
+def _gather_samples(piece_k, p0, m, samp, rows, blk):
+    """blk[(_PK + 2 j) * _W + c], blk[(_PK + 2 j + 1) * _W + c] = samp[j, k], samp[j, k + 1] for the interval k of piece p0 + c, j < rows:
+    the node passes then read the block without indirection, which lets them vectorise (an indirect
+    load has no bounds for the compiler's aliasing check)."""
+    for j in range(rows):
+        for c in range(m):
+            k = piece_k[p0 + c]
+            blk[(_PK + 2 * j) * _W + c] = samp[j, k]
+            blk[(_PK + 2 * j + 1) * _W + c] = samp[j, k + 1]
+
+
+@njit(inline="always")
+def _lerp(blk, j, c, s):
+    """Row j of the sample table, linear in s = (t - t_k) / h between the two samples of piece c."""
+    return blk[(_PK + 2 * j) * _W + c] + s * (blk[(_PK + 2 * j + 1) * _W + c] - blk[(_PK + 2 * j) * _W + c])
+
+
+@njit(inline="always")
+def _lerp_earth(blk, c, s):
+    """g, w_ie and w_en at s between the samples of piece c."""
+    return (_lerp(blk, _S_G, c, s), _lerp(blk, _S_IE, c, s), _lerp(blk, _S_IE + 1, c, s), _lerp(blk, _S_IE + 2, c, s),
+            _lerp(blk, _S_EN, c, s), _lerp(blk, _S_EN + 1, c, s), _lerp(blk, _S_EN + 2, c, s))
+
+
+@njit(inline="always")
+def _hermite_row(blk, j, c, h, s):
+    """Velocity row j (ballistic) by the cubic Hermite interpolant of the flight, with dV/dt its slope."""
+    jd = j - _S_VEL + _S_ACC
+    return _hermite(blk[(_PK + 2 * j) * _W + c], blk[(_PK + 2 * j + 1) * _W + c], blk[(_PK + 2 * jd) * _W + c], blk[(_PK + 2 * jd + 1) * _W + c], h, s)
+
+
+@njit(inline="always")
+def _segment_node(q, xq, wq, c, h, inv_h, blk):
+    """Node q (offset xq, weight wq) of piece column c of a segment trajectory (see _segment_nodes)."""
+    ta = blk[(_PIN + _P_TA) * _W + c]
+    delta = xq * blk[(_PIN + _P_D) * _W + c]
+    s = (blk[(_PIN + _P_MID) * _W + c] + delta - ta) * inv_h
+    dth_r = blk[(_PIN + _P_DTH) * _W + c]
+    dps_r = blk[(_PIN + _P_DPS) * _W + c]
+    a_seg = blk[(_PIN + _P_A) * _W + c]
+    r = _A_NODE + 3 * q
+    cg, sg = _rot(blk[(_COS + _A_GA) * _W + c], blk[(_SIN + _A_GA) * _W + c], blk[(_COS + r) * _W + c], blk[(_SIN + r) * _W + c])
+    ca_, sa_ = _rot(blk[(_COS + _A_AL) * _W + c], blk[(_SIN + _A_AL) * _W + c], blk[(_COS + r + 1) * _W + c], blk[(_SIN + r + 1) * _W + c])
+    cb, sb = _rot(blk[(_COS + _A_BE) * _W + c], blk[(_SIN + _A_BE) * _W + c], blk[(_COS + r + 2) * _W + c], blk[(_SIN + r + 2) * _W + c])
+    r = _A_SNODE + 2 * q
+    ct, st = _rot(blk[(_COS + _A_TH) * _W + c], blk[(_SIN + _A_TH) * _W + c], blk[(_COS + r) * _W + c], blk[(_SIN + r) * _W + c])
+    cp, sp = _rot(blk[(_COS + _A_PS) * _W + c], blk[(_SIN + _A_PS) * _W + c], blk[(_COS + r + 1) * _W + c], blk[(_SIN + r + 1) * _W + c])
+    gq, ie0, ie1, ie2, en0, en1, en2 = _lerp_earth(blk, c, s)
+    v = blk[(_PIN + _P_V) * _W + c] + a_seg * delta
+    ux, uy, uz = -sp * ct, cp * ct, st
+    aE = a_seg * ux + v * (-cp * ct * dps_r + sp * st * dth_r)
+    aN = a_seg * uy + v * (-sp * ct * dps_r - cp * st * dth_r)
+    aU = a_seg * uz + v * (ct * dth_r)
+    r = _P_NODE + 3 * q
+    wsx, wsy, wsz, fsx, fsy, fsz = _sensor_trig(
+        ct, st, cg, sg, cp, sp, dth_r, blk[(_PIN + r + 2) * _W + c], dps_r, v * ux, v * uy, v * uz, aE, aN, aU,
+        gq, ie0, ie1, ie2, en0, en1, en2, ca_, sa_, cb, sb, blk[(_PIN + r) * _W + c], blk[(_PIN + r + 1) * _W + c])
+    _put_node(q, c, blk[(_PIN + _P_HALF) * _W + c] * wq, wsx, wsy, wsz, fsx, fsy, fsz, blk)
+
+
+@njit(inline="always")
+def _put_node(q, c, w, wsx, wsy, wsz, fsx, fsy, fsz, blk):
+    blk[(_POUT + 6 * q) * _W + c] = w * wsx
+    blk[(_POUT + 6 * q + 1) * _W + c] = w * wsy
+    blk[(_POUT + 6 * q + 2) * _W + c] = w * wsz
+    blk[(_POUT + 6 * q + 3) * _W + c] = w * fsx
+    blk[(_POUT + 6 * q + 4) * _W + c] = w * fsy
+    blk[(_POUT + 6 * q + 5) * _W + c] = w * fsz
+
+
+@njit
+def _segment_nodes(h, m, blk):
+    """Step 4 of a segment trajectory: rate and specific force in S2 at the three nodes q of each piece,
+    times the Gauss-Legendre weights: rows _POUT + 6 q + (0, 1, 2) (rad) and + (3, 4, 5) (m/s).
+
+    Node by node, each a loop over the pieces of the block: the compiler vectorises that loop."""
+    inv_h = 1.0 / h
+    for q in range(3):
+        xq, wq = _XQ[q], _WQ[q]
+        for c in range(m):
+            _segment_node(q, xq, wq, c, h, inv_h, blk)
+
+
+@njit(inline="always")
+def _ballistic_node(q, xq, wq, c, h, inv_h, kdrag, blk):
+    """Node q (offset xq, weight wq) of piece column c of a ballistic flight (see _ballistic_nodes)."""
+    ta = blk[(_PIN + _P_TA) * _W + c]
+    delta = xq * blk[(_PIN + _P_D) * _W + c]
+    s = (blk[(_PIN + _P_MID) * _W + c] + delta - ta) * inv_h
+    r = _A_NODE + 3 * q
+    cg, sg = _rot(blk[(_COS + _A_GA) * _W + c], blk[(_SIN + _A_GA) * _W + c], blk[(_COS + r) * _W + c], blk[(_SIN + r) * _W + c])
+    ca_, sa_ = _rot(blk[(_COS + _A_AL) * _W + c], blk[(_SIN + _A_AL) * _W + c], blk[(_COS + r + 1) * _W + c], blk[(_SIN + r + 1) * _W + c])
+    cb, sb = _rot(blk[(_COS + _A_BE) * _W + c], blk[(_SIN + _A_BE) * _W + c], blk[(_COS + r + 2) * _W + c], blk[(_SIN + r + 2) * _W + c])
+    gq, ie0, ie1, ie2, en0, en1, en2 = _lerp_earth(blk, c, s)
+    vE = _hermite_row(blk, _S_VEL, c, h, s)
+    vN = _hermite_row(blk, _S_VEL + 1, c, h, s)
+    vU = _hermite_row(blk, _S_VEL + 2, c, h, s)
+    speed = math.sqrt(vE * vE + vN * vN + vU * vU)
+    rho = _lerp(blk, _S_RHO, c, s)
+    kk = kdrag * rho * speed
+    wx = 2.0 * ie0 + en0
+    wy = 2.0 * ie1 + en1
+    wz = 2.0 * ie2 + en2
+    aE = -kk * vE - (wy * vU - wz * vN)
+    aN = -kk * vN - (wz * vE - wx * vU)
+    aU = -kk * vU - (wx * vN - wy * vE) - gq
+    # attitude along the velocity, without trig (two divisions, not seven)
+    vh2 = vE * vE + vN * vN
+    vh = math.sqrt(vh2)
+    inv_speed = 1.0 / speed
+    inv_vh = 1.0 / vh
+    ct, st = vh * inv_speed, vU * inv_speed
+    cp, sp = vN * inv_vh, -vE * inv_vh
+    vhdot = (vE * aE + vN * aN) * inv_vh
+    dth_n = (vh * aU - vU * vhdot) * (inv_speed * inv_speed)
+    dps_n = (vE * aN - vN * aE) * (inv_vh * inv_vh)
+    r = _P_NODE + 3 * q
+    wsx, wsy, wsz, fsx, fsy, fsz = _sensor_trig(
+        ct, st, cg, sg, cp, sp, dth_n, blk[(_PIN + r + 2) * _W + c], dps_n, vE, vN, vU, aE, aN, aU,
+        gq, ie0, ie1, ie2, en0, en1, en2, ca_, sa_, cb, sb, blk[(_PIN + r) * _W + c], blk[(_PIN + r + 1) * _W + c])
+    _put_node(q, c, blk[(_PIN + _P_HALF) * _W + c] * wq, wsx, wsy, wsz, fsx, fsy, fsz, blk)
+
+
+@njit
+def _ballistic_nodes(h, kdrag, m, blk):
+    """Step 4 of a ballistic flight (see _segment_nodes): velocity from the Hermite interpolant of the
+    flight, attitude along it, drag with the air density linear between the samples (kdrag = 0: none)."""
+    inv_h = 1.0 / h
+    for q in range(3):
+        xq, wq = _XQ[q], _WQ[q]
+        for c in range(m):
+            _ballistic_node(q, xq, wq, c, h, inv_h, kdrag, blk)
+
+
+@njit
 def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, out):
     """Fill the truth arrays ``out`` (kernels.records.TruthOut) for n sample intervals (n+1 samples).
 
@@ -389,187 +684,77 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, out):
     For KIND_BALLISTIC, ``vel`` and ``pos`` must already hold the RK4 flight
     (see ballistic_integrate); for KIND_SEGMENTS they are computed here.
 
-    Speed: per quadrature piece the trig of every angle is evaluated once at
-    the middle node; the outer nodes rotate it by the (small) angle change.
-    Gravity, Earth and transport rates and air density vary by parts in 1e-9
-    over a sample: they are evaluated at the samples and interpolated linearly
-    at the nodes (interpolation error ~1e-13 relative at 1 kHz).
+    Per quadrature piece the trig of every angle is evaluated once, at the middle node; the outer
+    nodes rotate it by the angle change, whose sine and cosine are a short series.  Gravity, Earth
+    and transport rates and air density vary by parts in 1e-9 over a sample: they are evaluated at
+    the samples and interpolated linearly at the nodes (interpolation error ~1e-13 relative at
+    1 kHz).  The work goes in blocks of pieces (see _W), so the scratch arrays stay small.
     """
-    kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos0 = motion
-    pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
-    pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
+    kind = motion.kind
+    bp = motion.bp
     att, vel, pos, enc, dth, dv = out
-    euler = np.empty(3)
-    erate = np.empty(3)
-    V = np.empty(3)
-    Vd = np.empty(3)
-    # per-sample slowly varying terms: g, w_ie (3), w_en (3), air density
-    slow = np.zeros((n + 1, 8))
-    acc = np.zeros((n + 1, 3))
-    gamma0 = 0.0
+    piece_k, piece_t0, piece_t1 = split_pieces(motion.bnd, h, n)
+    n_pieces = piece_k.shape[0]
+    blk = np.zeros(_N_ROWS * _W)
+    samp = np.zeros((_N_SAMP, n + 1))
+    idx = np.zeros(6, np.int64)
     if kind == KIND_SEGMENTS:
-        segment_positions(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, pos0, h, n, pos)
-        gamma0 = seg_att0[0, 1]
+        gamma0 = motion.seg_att0[0, 1]
+        seg_t0, seg_att0, seg_rate = motion.seg_t0, motion.seg_att0, motion.seg_rate
+        # sample 0
+        i0 = _advance(seg_t0, 0, seg_t0.shape[0] - 2, 0.0)
+        tau = 0.0 - seg_t0[i0]
+        th0 = seg_att0[i0, 0] + seg_rate[i0, 0] * tau
+        ps0 = seg_att0[i0, 2] + seg_rate[i0, 2] * tau
+        st0, ct0 = sincos(th0)
+        sp0, cp0 = sincos(ps0)
+        v0 = motion.seg_v0[i0] + motion.seg_a[i0] * tau
+        pos0 = motion.pos0
+        att[0, 0], att[0, 1], att[0, 2] = th0, seg_att0[i0, 1] + seg_rate[i0, 1] * tau, ps0
+        vel[0, 0], vel[0, 1], vel[0, 2] = v0 * (-sp0 * ct0), v0 * (cp0 * ct0), v0 * st0
+        pos[0, 0], pos[0, 1], pos[0, 2] = pos0[0], pos0[1], pos0[2]
+        sl0, cl0 = math.sin(pos0[0]), math.cos(pos0[0])
+        _put_slow(samp, 0, sl0, cl0, pos0[2], vel[0, 0], vel[0, 1], model)
+        _put_encoders(prog_a, prog_b, decoupled, gamma0, idx, 0.0, att[0, 1], enc, 0)
+        state = np.array([pos0[0], pos0[1], pos0[2], vel[0, 0], vel[0, 1], vel[0, 2], sl0, cl0])
+        mid_rows, node_rows = _A_NODE, _N_ANG
+        roll_rate_max = np.max(np.abs(seg_rate[:, 1]))
     else:
         gamma0 = bp[BP_GAMMA0]
-    for k in range(n + 1):
-        t = k * h
+        _ballistic_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, n, idx, out, samp)
+        mid_rows, node_rows = _A_TH, _A_SNODE
+        roll_rate_max = max(abs(bp[BP_SPIN0]), abs(bp[BP_SPIN0] - bp[BP_SPIN_DECAY] * n * h))
+    # On a spinning carrier, decoupled platform A cancels the roll: the S2 rate is then the difference of
+    # two large terms, and an ulp in the trig of the roll, A or B angle is worth up to |roll rate| / |S2
+    # rate| ulps of the increment.  Those rows keep libm's values there (libm and sincos differ by <= 2 ulp).
+    spinning = decoupled and roll_rate_max >= SPIN_LIBM_RATE
+    kdrag = 0.5 * bp[BP_CDS] / bp[BP_MASS] if bp[BP_DRAG_ON] > 0.0 else 0.0
+    p0 = 0
+    while p0 < n_pieces:
+        p1 = min(p0 + _W, n_pieces)
+        while p1 < n_pieces and p1 > p0 and piece_k[p1] == piece_k[p1 - 1]:
+            p1 -= 1
+        if p1 == p0:
+            raise ValueError("a sample interval holds more quadrature pieces than a block (MAX_PIECES_PER_SAMPLE)")
+        m = p1 - p0
+        _piece_inputs(motion, prog_a, prog_b, decoupled, gamma0, h, piece_k, piece_t0, piece_t1, p0, m, idx, blk)
+        sincos_rows(blk, (_ANG + _A_GA) * _W, (_SIN + _A_GA) * _W, (_COS + _A_GA) * _W, _A_TH - _A_GA, m, _W,
+                    spinning)
+        sincos_rows(blk, (_ANG + _A_TH) * _W, (_SIN + _A_TH) * _W, (_COS + _A_TH) * _W, mid_rows - _A_TH, m, _W)
+        small_sincos_rows(blk, (_ANG + _A_NODE) * _W, (_SIN + _A_NODE) * _W, (_COS + _A_NODE) * _W,
+                          node_rows - _A_NODE, m, _W)
         if kind == KIND_SEGMENTS:
-            segment_motion(t, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, euler, erate, V, Vd)
-            vel[k, :] = V
+            _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_k, piece_t0, piece_t1, p0, m,
+                             blk, idx, state, out, samp)
+            _gather_samples(piece_k, p0, m, samp, _S_RHO, blk)
+            _segment_nodes(h, m, blk)
         else:
-            Vd[0], Vd[1], Vd[2] = ballistic_accel_xyz(vel[k, 0], vel[k, 1], vel[k, 2], pos[k, 0], pos[k, 2], model, bp)
-            _velocity_attitude(t, vel[k], Vd, bp, euler, erate)
-            slow[k, 7] = air_density(pos[k, 2], bp)
-        for i in range(3):
-            acc[k, i] = Vd[i]
-        att[k, :] = euler
-        al_p, _ = prog_angle(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, t)
-        be_p, _ = prog_angle(pb_t0, pb_th0, pb_w0, pb_acc, rip_b, t)
-        if decoupled:
-            enc[k, 0] = al_p - (euler[1] - gamma0)
-        else:
-            enc[k, 0] = al_p
-        enc[k, 1] = be_p
-        slow[k, 0] = gravity(pos[k, 0], pos[k, 2], model)
-        (slow[k, 1], slow[k, 2], slow[k, 3], slow[k, 4], slow[k, 5],
-         slow[k, 6]) = rates_tuple(pos[k, 0], pos[k, 2], vel[k, 0], vel[k, 1], model)
-    drag_on = bp[BP_DRAG_ON] > 0.0
-    kdrag = 0.5 * bp[BP_CDS] / bp[BP_MASS]
-    spin_decay = bp[BP_SPIN_DECAY]
-    gl_d = math.sqrt(0.6)
-    inv_h = 1.0 / h
-    ib = 0
-    nb = bnd.shape[0]
-    for k in range(n):
-        ta = k * h
-        tb = (k + 1) * h
-        while ib < nb and bnd[ib] <= ta:
-            ib += 1
-        sth0 = 0.0
-        sth1 = 0.0
-        sth2 = 0.0
-        sv0 = 0.0
-        sv1 = 0.0
-        sv2 = 0.0
-        t0 = ta
-        j = ib
-        while True:
-            t1 = _piece_end(bnd, j, tb)
-            half = 0.5 * (t1 - t0)
-            mid = 0.5 * (t1 + t0)
-            if half > 0.0:
-                d = half * gl_d
-                ia = _prog_index(pa_t0, mid)
-                ib_ = _prog_index(pb_t0, mid)
-                if kind == KIND_SEGMENTS:
-                    i = _segment_index(seg_t0, mid)
-                    tau = mid - seg_t0[i]
-                    dth_r, dga_r, dps_r = seg_rate[i, 0], seg_rate[i, 1], seg_rate[i, 2]
-                    th_m = seg_att0[i, 0] + dth_r * tau
-                    ga_m = seg_att0[i, 1] + dga_r * tau
-                    ps_m = seg_att0[i, 2] + dps_r * tau
-                    ct_m, st_m = math.cos(th_m), math.sin(th_m)
-                    cg_m, sg_m = math.cos(ga_m), math.sin(ga_m)
-                    cp_m, sp_m = math.cos(ps_m), math.sin(ps_m)
-                    v_m = seg_v0[i] + seg_a[i] * tau
-                    a_seg = seg_a[i]
-                    ga_rate_m = dga_r
-                else:
-                    ga_m = bp[BP_GAMMA0] + bp[BP_SPIN0] * mid - 0.5 * spin_decay * mid * mid
-                    ga_rate_m = bp[BP_SPIN0] - spin_decay * mid
-                    cg_m, sg_m = math.cos(ga_m), math.sin(ga_m)
-                al_p, _ = prog_angle(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, mid)
-                be_m, _ = prog_angle(pb_t0, pb_th0, pb_w0, pb_acc, rip_b, mid)
-                if decoupled:
-                    al_m = al_p - (ga_m - gamma0)
-                else:
-                    al_m = al_p
-                ca_m, sa_m = math.cos(al_m), math.sin(al_m)
-                cb_m, sb_m = math.cos(be_m), math.sin(be_m)
-                for q in range(3):
-                    x = _GL_X[q] / gl_d          # -1, 0, +1
-                    delta = x * d                # node offset from mid (s)
-                    t = mid + delta
-                    s = (t - ta) * inv_h
-                    # roll angle change over delta (quadratic for the decaying spin)
-                    if kind == KIND_SEGMENTS:
-                        dgam = dga_r * delta
-                        dga_node = dga_r
-                    else:
-                        dgam = ga_rate_m * delta - 0.5 * spin_decay * delta * delta
-                        dga_node = ga_rate_m - spin_decay * delta
-                    cg, sg = _rot_small(cg_m, sg_m, dgam)
-                    dal_p, dalpha_p = prog_step(pa_t0, pa_w0, pa_acc, rip_a, ia, mid, delta)
-                    dbe, dbeta = prog_step(pb_t0, pb_w0, pb_acc, rip_b, ib_, mid, delta)
-                    if decoupled:
-                        dal = dal_p - dgam
-                        dalpha = dalpha_p - dga_node
-                    else:
-                        dal = dal_p
-                        dalpha = dalpha_p
-                    ca, sa = _rot_small(ca_m, sa_m, dal)
-                    cb, sb = _rot_small(cb_m, sb_m, dbe)
-                    # slowly varying terms, linear in s between the samples
-                    gq = slow[k, 0] + s * (slow[k + 1, 0] - slow[k, 0])
-                    ie0 = slow[k, 1] + s * (slow[k + 1, 1] - slow[k, 1])
-                    ie1 = slow[k, 2] + s * (slow[k + 1, 2] - slow[k, 2])
-                    ie2 = slow[k, 3] + s * (slow[k + 1, 3] - slow[k, 3])
-                    en0 = slow[k, 4] + s * (slow[k + 1, 4] - slow[k, 4])
-                    en1 = slow[k, 5] + s * (slow[k + 1, 5] - slow[k, 5])
-                    en2 = slow[k, 6] + s * (slow[k + 1, 6] - slow[k, 6])
-                    if kind == KIND_SEGMENTS:
-                        ct, st = _rot_small(ct_m, st_m, dth_r * delta)
-                        cp, sp = _rot_small(cp_m, sp_m, dps_r * delta)
-                        v = v_m + a_seg * delta
-                        ux, uy, uz = -sp * ct, cp * ct, st
-                        vE, vN, vU = v * ux, v * uy, v * uz
-                        aE = a_seg * ux + v * (-cp * ct * dps_r + sp * st * dth_r)
-                        aN = a_seg * uy + v * (-sp * ct * dps_r - cp * st * dth_r)
-                        aU = a_seg * uz + v * (ct * dth_r)
-                        dth_n, dps_n = dth_r, dps_r
-                    else:
-                        vE = _hermite(vel[k, 0], vel[k + 1, 0], acc[k, 0], acc[k + 1, 0], h, s)
-                        vN = _hermite(vel[k, 1], vel[k + 1, 1], acc[k, 1], acc[k + 1, 1], h, s)
-                        vU = _hermite(vel[k, 2], vel[k + 1, 2], acc[k, 2], acc[k + 1, 2], h, s)
-                        speed = math.sqrt(vE * vE + vN * vN + vU * vU)
-                        kk = 0.0
-                        if drag_on:
-                            rho = slow[k, 7] + s * (slow[k + 1, 7] - slow[k, 7])
-                            kk = kdrag * rho * speed
-                        wx = 2.0 * ie0 + en0
-                        wy = 2.0 * ie1 + en1
-                        wz = 2.0 * ie2 + en2
-                        aE = -kk * vE - (wy * vU - wz * vN)
-                        aN = -kk * vN - (wz * vE - wx * vU)
-                        aU = -kk * vU - (wx * vN - wy * vE) - gq
-                        # attitude along the velocity, without trig (two divisions, not seven)
-                        vh2 = vE * vE + vN * vN
-                        vh = math.sqrt(vh2)
-                        inv_speed = 1.0 / speed
-                        inv_vh = 1.0 / vh
-                        ct, st = vh * inv_speed, vU * inv_speed
-                        cp, sp = vN * inv_vh, -vE * inv_vh
-                        vhdot = (vE * aE + vN * aN) * inv_vh
-                        dth_n = (vh * aU - vU * vhdot) * (inv_speed * inv_speed)
-                        dps_n = (vE * aN - vN * aE) * (inv_vh * inv_vh)
-                    wsx, wsy, wsz, fsx, fsy, fsz = _sensor_trig(
-                        ct, st, cg, sg, cp, sp, dth_n, dga_node, dps_n, vE, vN, vU, aE, aN, aU,
-                        gq, ie0, ie1, ie2, en0, en1, en2, ca, sa, cb, sb, dalpha, dbeta)
-                    w = half * _GL_W[q]
-                    sth0 += w * wsx
-                    sth1 += w * wsy
-                    sth2 += w * wsz
-                    sv0 += w * fsx
-                    sv1 += w * fsy
-                    sv2 += w * fsz
-            if t1 >= tb:
-                break
-            t0 = t1
-            j += 1
-        dth[k, 0] = sth0
-        dth[k, 1] = sth1
-        dth[k, 2] = sth2
-        dv[k, 0] = sv0
-        dv[k, 1] = sv1
-        dv[k, 2] = sv2
+            _gather_samples(piece_k, p0, m, samp, _N_SAMP, blk)
+            _ballistic_nodes(h, kdrag, m, blk)
+        for c in range(m):               # node by node in time order, as one running sum per interval
+            k = piece_k[p0 + c]
+            for q in range(3):
+                for i in range(3):
+                    dth[k, i] += blk[(_POUT + 6 * q + i) * _W + c]
+                    dv[k, i] += blk[(_POUT + 6 * q + 3 + i) * _W + c]
+        p0 = p1
