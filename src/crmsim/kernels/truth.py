@@ -205,32 +205,36 @@ def _prog_index(p_t0, t):
 @njit(inline="always")
 def prog_angle(p_t0, p_th0, p_w0, p_acc, rip, t):
     """(angle, rate) of a platform program at time t (rad, rad/s)."""
-    return _prog_angle_at(p_t0, p_th0, p_w0, p_acc, rip, _prog_index(p_t0, t), t)
+    i = _prog_index(p_t0, t)
+    return _prog_angle_at(p_t0[i], p_th0[i], p_w0[i], p_acc[i], rip[0], rip[1], rip[2], t)
 
 
 @njit(inline="always")
-def _prog_angle_at(p_t0, p_th0, p_w0, p_acc, rip, i, t):
-    """prog_angle at time t inside program segment i."""
-    tau = t - p_t0[i]
-    ang = p_th0[i] + p_w0[i] * tau + 0.5 * p_acc[i] * tau * tau
-    rate = p_w0[i] + p_acc[i] * tau
-    if rip[0] != 0.0:
-        ang += rip[0] / rip[1] * (math.cos(rip[2]) - math.cos(rip[1] * t + rip[2]))
-        rate += rip[0] * math.sin(rip[1] * t + rip[2])
+def _prog_angle_at(t0, th0, w0, acc, r_amp, r_omega, r_phase, t):
+    """prog_angle at time t in the program segment that starts at t0 with angle th0, rate w0 and
+    acceleration acc, with the motor ripple (amplitude, frequency, phase); scalars only, so that no
+    array reference is counted in the kernels' loops."""
+    tau = t - t0
+    ang = th0 + w0 * tau + 0.5 * acc * tau * tau
+    rate = w0 + acc * tau
+    if r_amp != 0.0:
+        ang += r_amp / r_omega * (math.cos(r_phase) - math.cos(r_omega * t + r_phase))
+        rate += r_amp * math.sin(r_omega * t + r_phase)
     return ang, rate
 
 
 @njit(inline="always")
-def prog_step(p_t0, p_w0, p_acc, rip, i, t_mid, delta):
-    """(angle change from t_mid to t_mid + delta, rate at t_mid + delta) inside program segment i."""
-    tau = t_mid - p_t0[i]
-    w_mid = p_w0[i] + p_acc[i] * tau
-    dang = w_mid * delta + 0.5 * p_acc[i] * delta * delta
-    rate = w_mid + p_acc[i] * delta
-    if rip[0] != 0.0:
+def prog_step(t0, w0, acc, r_amp, r_omega, r_phase, t_mid, delta):
+    """(angle change from t_mid to t_mid + delta, rate at t_mid + delta) in the program segment of
+    _prog_angle_at."""
+    tau = t_mid - t0
+    w_mid = w0 + acc * tau
+    dang = w_mid * delta + 0.5 * acc * delta * delta
+    rate = w_mid + acc * delta
+    if r_amp != 0.0:
         t = t_mid + delta
-        dang += rip[0] / rip[1] * (math.cos(rip[1] * t_mid + rip[2]) - math.cos(rip[1] * t + rip[2]))
-        rate += rip[0] * math.sin(rip[1] * t + rip[2])
+        dang += r_amp / r_omega * (math.cos(r_omega * t_mid + r_phase) - math.cos(r_omega * t + r_phase))
+        rate += r_amp * math.sin(r_omega * t + r_phase)
     return dang, rate
 
 
@@ -357,9 +361,11 @@ _N_ROWS = _ECOS + 2
 
 
 @njit(inline="always")
-def _rot(c, s, cx, sx):
-    """(cos(a + x), sin(a + x)) from cos, sin of a and of x."""
-    return c * cx - s * sx, s * cx + c * sx
+def _turn(blk, a, x, c):
+    """(cos(a + x), sin(a + x)) at piece column c from the block's cosine and sine rows of angles a and x."""
+    ca, sa = blk[(_COS + a) * _W + c], blk[(_SIN + a) * _W + c]
+    cx, sx = blk[(_COS + x) * _W + c], blk[(_SIN + x) * _W + c]
+    return ca * cx - sa * sx, sa * cx + ca * sx
 
 
 @njit(inline="always")
@@ -380,6 +386,8 @@ def _piece_inputs(motion, prog_a, prog_b, decoupled, gamma0, h, piece_k, piece_t
     pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
     pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
     spin_decay = bp[BP_SPIN_DECAY]
+    ra0, ra1, ra2 = rip_a[0], rip_a[1], rip_a[2]
+    rb0, rb1, rb2 = rip_b[0], rip_b[1], rip_b[2]
     gl_d = math.sqrt(0.6)
     last_seg = seg_t0.shape[0] - 2
     for c in range(m):
@@ -409,8 +417,10 @@ def _piece_inputs(motion, prog_a, prog_b, decoupled, gamma0, h, piece_k, piece_t
         else:
             ga_m = bp[BP_GAMMA0] + bp[BP_SPIN0] * mid - 0.5 * spin_decay * mid * mid
             ga_rate_m = bp[BP_SPIN0] - spin_decay * mid
-        al_p, _ = _prog_angle_at(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, ia, mid)
-        be_m, _ = _prog_angle_at(pb_t0, pb_th0, pb_w0, pb_acc, rip_b, ib, mid)
+        a_t0, a_th0, a_w0, a_acc = pa_t0[ia], pa_th0[ia], pa_w0[ia], pa_acc[ia]
+        b_t0, b_th0, b_w0, b_acc = pb_t0[ib], pb_th0[ib], pb_w0[ib], pb_acc[ib]
+        al_p, _ = _prog_angle_at(a_t0, a_th0, a_w0, a_acc, ra0, ra1, ra2, mid)
+        be_m, _ = _prog_angle_at(b_t0, b_th0, b_w0, b_acc, rb0, rb1, rb2, mid)
         blk[(_ANG + _A_GA) * _W + c] = ga_m
         blk[(_ANG + _A_AL) * _W + c] = al_p - (ga_m - gamma0) if decoupled else al_p
         blk[(_ANG + _A_BE) * _W + c] = be_m
@@ -428,8 +438,8 @@ def _piece_inputs(motion, prog_a, prog_b, decoupled, gamma0, h, piece_k, piece_t
             else:
                 dgam = ga_rate_m * delta - 0.5 * spin_decay * delta * delta
                 dga_node = ga_rate_m - spin_decay * delta
-            dal, dalpha = prog_step(pa_t0, pa_w0, pa_acc, rip_a, ia, mid, delta)
-            dbe, dbeta = prog_step(pb_t0, pb_w0, pb_acc, rip_b, ib, mid, delta)
+            dal, dalpha = prog_step(a_t0, a_w0, a_acc, ra0, ra1, ra2, mid, delta)
+            dbe, dbeta = prog_step(b_t0, b_w0, b_acc, rb0, rb1, rb2, mid, delta)
             if decoupled:
                 dal -= dgam
                 dalpha -= dga_node
@@ -471,46 +481,59 @@ def _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_
     for c in range(m):
         p = p0 + c
         dt = piece_t1[p] - piece_t0[p]
-        ct, st, cp, sp = blk[(_COS + _A_TH) * _W + c], blk[(_SIN + _A_TH) * _W + c], blk[(_COS + _A_PS) * _W + c], blk[(_SIN + _A_PS) * _W + c]
+        ct, st = blk[(_COS + _A_TH) * _W + c], blk[(_SIN + _A_TH) * _W + c]
+        cp, sp = blk[(_COS + _A_PS) * _W + c], blk[(_SIN + _A_PS) * _W + c]
         v = blk[(_PIN + _P_V) * _W + c]
         vEm, vNm, vUm = v * (-sp * ct), v * (cp * ct), v * st
-        ct, st, cp, sp = blk[(_ECOS + 0) * _W + c], blk[(_ESIN + 0) * _W + c], blk[(_ECOS + 1) * _W + c], blk[(_ESIN + 1) * _W + c]
+        ct, st = blk[_ECOS * _W + c], blk[_ESIN * _W + c]
+        cp, sp = blk[(_ECOS + 1) * _W + c], blk[(_ESIN + 1) * _W + c]
         v = blk[(_EANG + 3) * _W + c]
         vE1, vN1, vU1 = v * (-sp * ct), v * (cp * ct), v * st
-        k1a, k1b, k1c = _pos_rates_sc(sl0, cl0, hgt, vE0, vN0, vU0)
-        cl, sl = _rot_small(cl0, sl0, 0.5 * dt * k1a)
-        k2a, k2b, k2c = _pos_rates_sc(sl, cl, hgt + 0.5 * dt * k1c, vEm, vNm, vUm)
-        cl, sl = _rot_small(cl0, sl0, 0.5 * dt * k2a)
-        k3a, k3b, k3c = _pos_rates_sc(sl, cl, hgt + 0.5 * dt * k2c, vEm, vNm, vUm)
-        cl, sl = _rot_small(cl0, sl0, dt * k3a)
-        k4a, k4b, k4c = _pos_rates_sc(sl, cl, hgt + dt * k3c, vE1, vN1, vU1)
-        lat += dt / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
-        lon += dt / 6.0 * (k1b + 2.0 * k2b + 2.0 * k3b + k4b)
-        hgt += dt / 6.0 * (k1c + 2.0 * k2c + 2.0 * k3c + k4c)
+        # At rest every RK4 slope is zero and adding them leaves the position as it is, to the bit: skip
+        # the step, whose divisions and square roots are a chain the processor cannot overlap.
+        if not (vE0 == 0.0 and vN0 == 0.0 and vU0 == 0.0 and v == 0.0 and vEm == 0.0 and vNm == 0.0
+                and vUm == 0.0):
+            k1a, k1b, k1c = _pos_rates_sc(sl0, cl0, hgt, vE0, vN0, vU0)
+            cl, sl = _rot_small(cl0, sl0, 0.5 * dt * k1a)
+            k2a, k2b, k2c = _pos_rates_sc(sl, cl, hgt + 0.5 * dt * k1c, vEm, vNm, vUm)
+            cl, sl = _rot_small(cl0, sl0, 0.5 * dt * k2a)
+            k3a, k3b, k3c = _pos_rates_sc(sl, cl, hgt + 0.5 * dt * k2c, vEm, vNm, vUm)
+            cl, sl = _rot_small(cl0, sl0, dt * k3a)
+            k4a, k4b, k4c = _pos_rates_sc(sl, cl, hgt + dt * k3c, vE1, vN1, vU1)
+            lat += dt / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
+            lon += dt / 6.0 * (k1b + 2.0 * k2b + 2.0 * k3b + k4b)
+            hgt += dt / 6.0 * (k1c + 2.0 * k2c + 2.0 * k3c + k4c)
+            sl0 = math.sin(lat)
+            cl0 = math.cos(lat)
         vE0, vN0, vU0 = vE1, vN1, vU1
-        sl0 = math.sin(lat)
-        cl0 = math.cos(lat)
         if p + 1 == piece_k.shape[0] or piece_k[p + 1] != piece_k[p]:   # the end of interval k: sample k + 1
             k = piece_k[p] + 1
             t = k * h
             pos[k, 0], pos[k, 1], pos[k, 2] = lat, lon, hgt
             vel[k, 0], vel[k, 1], vel[k, 2] = vE1, vN1, vU1
-            att[k, 0], att[k, 1], att[k, 2] = blk[(_EANG + 0) * _W + c], blk[(_EANG + 2) * _W + c], blk[(_EANG + 1) * _W + c]
+            att[k, 0] = blk[_EANG * _W + c]
+            att[k, 1] = blk[(_EANG + 2) * _W + c]
+            att[k, 2] = blk[(_EANG + 1) * _W + c]
             _put_slow(samp, k, sl0, cl0, hgt, vE1, vN1, model)
-            _put_encoders(prog_a, prog_b, decoupled, gamma0, idx, t, att[k, 1], enc, k)
+            _put_encoders(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, pb_t0, pb_th0, pb_w0, pb_acc, rip_b, decoupled,
+                          gamma0, idx, t, att[k, 1], enc, k)
     state[0], state[1], state[2], state[3], state[4], state[5], state[6], state[7] = (
         lat, lon, hgt, vE0, vN0, vU0, sl0, cl0)
 
 
 @njit(inline="always")
-def _put_encoders(prog_a, prog_b, decoupled, gamma0, idx, t, gamma, enc, k):
-    """True platform angles at sample k (time t, roll gamma); idx[4], idx[5]: running program indices."""
-    pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
-    pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
-    idx[4] = _advance(pa_t0, idx[4], pa_t0.shape[0] - 1, t)
-    idx[5] = _advance(pb_t0, idx[5], pb_t0.shape[0] - 1, t)
-    al_p, _ = _prog_angle_at(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, idx[4], t)
-    be_p, _ = _prog_angle_at(pb_t0, pb_th0, pb_w0, pb_acc, rip_b, idx[5], t)
+def _put_encoders(a_t0, a_th0, a_w0, a_acc, rip_a, b_t0, b_th0, b_w0, b_acc, rip_b, decoupled, gamma0, idx,
+                  t, gamma, enc, k):
+    """True platform angles at sample k (time t, roll gamma); idx[4], idx[5]: running program indices.
+
+    The programs come as their arrays, not as records: a record unpacked inside a loop costs
+    reference counting at every pass.
+    """
+    idx[4] = _advance(a_t0, idx[4], a_t0.shape[0] - 1, t)
+    idx[5] = _advance(b_t0, idx[5], b_t0.shape[0] - 1, t)
+    i, j = idx[4], idx[5]
+    al_p, _ = _prog_angle_at(a_t0[i], a_th0[i], a_w0[i], a_acc[i], rip_a[0], rip_a[1], rip_a[2], t)
+    be_p, _ = _prog_angle_at(b_t0[j], b_th0[j], b_w0[j], b_acc[j], rip_b[0], rip_b[1], rip_b[2], t)
     enc[k, 0] = al_p - (gamma - gamma0) if decoupled else al_p
     enc[k, 1] = be_p
 
@@ -520,6 +543,8 @@ def _ballistic_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, n, i
     """Attitude, platform angles, acceleration and the Earth and air terms at the samples of a flight."""
     bp = motion.bp
     att, vel, pos, enc, dth, dv = out
+    pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
+    pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
     euler = np.empty(3)
     erate = np.empty(3)
     Vd = np.empty(3)
@@ -533,14 +558,15 @@ def _ballistic_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, n, i
             samp[_S_ACC + i, k] = Vd[i]
         samp[_S_RHO, k] = air_density(pos[k, 2], bp)
         _put_slow(samp, k, math.sin(pos[k, 0]), math.cos(pos[k, 0]), pos[k, 2], vel[k, 0], vel[k, 1], model)
-        _put_encoders(prog_a, prog_b, decoupled, gamma0, idx, t, euler[1], enc, k)
+        _put_encoders(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, pb_t0, pb_th0, pb_w0, pb_acc, rip_b, decoupled, gamma0, idx, 
+                      t, euler[1], enc, k)
 
 
 @njit
 def _gather_samples(piece_k, p0, m, samp, rows, blk):
-    """blk[(_PK + 2 j) * _W + c], blk[(_PK + 2 j + 1) * _W + c] = samp[j, k], samp[j, k + 1] for the interval k of piece p0 + c, j < rows:
-    the node passes then read the block without indirection, which lets them vectorise (an indirect
-    load has no bounds for the compiler's aliasing check)."""
+    """Rows _PK + 2 j and _PK + 2 j + 1 of column c = samp[j, k], samp[j, k + 1] (k: the interval of
+    piece p0 + c; j < rows).  The node passes then read the block without indirection, which lets
+    them vectorise (an indirect load has no bounds for the compiler's aliasing check)."""
     for j in range(rows):
         for c in range(m):
             k = piece_k[p0 + c]
@@ -565,7 +591,8 @@ def _lerp_earth(blk, c, s):
 def _hermite_row(blk, j, c, h, s):
     """Velocity row j (ballistic) by the cubic Hermite interpolant of the flight, with dV/dt its slope."""
     jd = j - _S_VEL + _S_ACC
-    return _hermite(blk[(_PK + 2 * j) * _W + c], blk[(_PK + 2 * j + 1) * _W + c], blk[(_PK + 2 * jd) * _W + c], blk[(_PK + 2 * jd + 1) * _W + c], h, s)
+    return _hermite(blk[(_PK + 2 * j) * _W + c], blk[(_PK + 2 * j + 1) * _W + c],
+                    blk[(_PK + 2 * jd) * _W + c], blk[(_PK + 2 * jd + 1) * _W + c], h, s)
 
 
 @njit(inline="always")
@@ -578,12 +605,12 @@ def _segment_node(q, xq, wq, c, h, inv_h, blk):
     dps_r = blk[(_PIN + _P_DPS) * _W + c]
     a_seg = blk[(_PIN + _P_A) * _W + c]
     r = _A_NODE + 3 * q
-    cg, sg = _rot(blk[(_COS + _A_GA) * _W + c], blk[(_SIN + _A_GA) * _W + c], blk[(_COS + r) * _W + c], blk[(_SIN + r) * _W + c])
-    ca_, sa_ = _rot(blk[(_COS + _A_AL) * _W + c], blk[(_SIN + _A_AL) * _W + c], blk[(_COS + r + 1) * _W + c], blk[(_SIN + r + 1) * _W + c])
-    cb, sb = _rot(blk[(_COS + _A_BE) * _W + c], blk[(_SIN + _A_BE) * _W + c], blk[(_COS + r + 2) * _W + c], blk[(_SIN + r + 2) * _W + c])
+    cg, sg = _turn(blk, _A_GA, r, c)
+    ca_, sa_ = _turn(blk, _A_AL, r + 1, c)
+    cb, sb = _turn(blk, _A_BE, r + 2, c)
     r = _A_SNODE + 2 * q
-    ct, st = _rot(blk[(_COS + _A_TH) * _W + c], blk[(_SIN + _A_TH) * _W + c], blk[(_COS + r) * _W + c], blk[(_SIN + r) * _W + c])
-    cp, sp = _rot(blk[(_COS + _A_PS) * _W + c], blk[(_SIN + _A_PS) * _W + c], blk[(_COS + r + 1) * _W + c], blk[(_SIN + r + 1) * _W + c])
+    ct, st = _turn(blk, _A_TH, r, c)
+    cp, sp = _turn(blk, _A_PS, r + 1, c)
     gq, ie0, ie1, ie2, en0, en1, en2 = _lerp_earth(blk, c, s)
     v = blk[(_PIN + _P_V) * _W + c] + a_seg * delta
     ux, uy, uz = -sp * ct, cp * ct, st
@@ -627,9 +654,9 @@ def _ballistic_node(q, xq, wq, c, h, inv_h, kdrag, blk):
     delta = xq * blk[(_PIN + _P_D) * _W + c]
     s = (blk[(_PIN + _P_MID) * _W + c] + delta - ta) * inv_h
     r = _A_NODE + 3 * q
-    cg, sg = _rot(blk[(_COS + _A_GA) * _W + c], blk[(_SIN + _A_GA) * _W + c], blk[(_COS + r) * _W + c], blk[(_SIN + r) * _W + c])
-    ca_, sa_ = _rot(blk[(_COS + _A_AL) * _W + c], blk[(_SIN + _A_AL) * _W + c], blk[(_COS + r + 1) * _W + c], blk[(_SIN + r + 1) * _W + c])
-    cb, sb = _rot(blk[(_COS + _A_BE) * _W + c], blk[(_SIN + _A_BE) * _W + c], blk[(_COS + r + 2) * _W + c], blk[(_SIN + r + 2) * _W + c])
+    cg, sg = _turn(blk, _A_GA, r, c)
+    ca_, sa_ = _turn(blk, _A_AL, r + 1, c)
+    cb, sb = _turn(blk, _A_BE, r + 2, c)
     gq, ie0, ie1, ie2, en0, en1, en2 = _lerp_earth(blk, c, s)
     vE = _hermite_row(blk, _S_VEL, c, h, s)
     vN = _hermite_row(blk, _S_VEL + 1, c, h, s)
@@ -715,7 +742,10 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, out):
         pos[0, 0], pos[0, 1], pos[0, 2] = pos0[0], pos0[1], pos0[2]
         sl0, cl0 = math.sin(pos0[0]), math.cos(pos0[0])
         _put_slow(samp, 0, sl0, cl0, pos0[2], vel[0, 0], vel[0, 1], model)
-        _put_encoders(prog_a, prog_b, decoupled, gamma0, idx, 0.0, att[0, 1], enc, 0)
+        pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
+        pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
+        _put_encoders(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, pb_t0, pb_th0, pb_w0, pb_acc, rip_b, decoupled, gamma0, idx, 
+                      0.0, att[0, 1], enc, 0)
         state = np.array([pos0[0], pos0[1], pos0[2], vel[0, 0], vel[0, 1], vel[0, 2], sl0, cl0])
         mid_rows, node_rows = _A_NODE, _N_ANG
         roll_rate_max = np.max(np.abs(seg_rate[:, 1]))
