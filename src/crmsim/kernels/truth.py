@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from .._jit import njit
-from .geo import gravity, gravity_sc, position_rates, radii_sc, rates_tuple, rates_tuple_sc
+from .geo import gravity_sc, radii_sc, rates_tuple_sc
 from .rotation import rot_small as _rot_small
 from .trig import sincos, sincos_rows, small_sincos_rows
 
@@ -65,15 +65,21 @@ def air_density(h, bp):
 @njit(inline="always")
 def ballistic_accel_xyz(vE, vN, vU, lat, h, model, bp):
     """dV^n/dt of the drag point mass: drag - (2 w_ie + w_en) x V + g^n (m/s^2, ENU)."""
-    ie0, ie1, ie2, en0, en1, en2 = rates_tuple(lat, h, vE, vN, model)
+    return _ballistic_accel_sc(vE, vN, vU, math.sin(lat), math.cos(lat), h, air_density(h, bp), model, bp)
+
+
+@njit(inline="always")
+def _ballistic_accel_sc(vE, vN, vU, sl, cl, h, rho, model, bp):
+    """ballistic_accel_xyz from sin, cos of the latitude and the air density rho (kg/m^3) at h."""
+    ie0, ie1, ie2, en0, en1, en2 = rates_tuple_sc(sl, cl, h, vE, vN, model)
     speed = math.sqrt(vE * vE + vN * vN + vU * vU)
     k = 0.0
     if bp[BP_DRAG_ON] > 0.0 and speed > 0.0:
-        k = 0.5 * air_density(h, bp) * speed * bp[BP_CDS] / bp[BP_MASS]
+        k = 0.5 * rho * speed * bp[BP_CDS] / bp[BP_MASS]
     wx = 2.0 * ie0 + en0
     wy = 2.0 * ie1 + en1
     wz = 2.0 * ie2 + en2
-    g = gravity(lat, h, model)
+    g = gravity_sc(sl, h, model)
     return (-k * vE - (wy * vU - wz * vN),
             -k * vN - (wz * vE - wx * vU),
             -k * vU - (wx * vN - wy * vE) - g)
@@ -81,15 +87,14 @@ def ballistic_accel_xyz(vE, vN, vU, lat, h, model, bp):
 
 @njit(inline="always")
 def _ballistic_deriv(y, model, bp, dy):
-    """y = (vE, vN, vU, lat, lon, h)."""
-    ax, ay, az = ballistic_accel_xyz(y[0], y[1], y[2], y[3], y[5], model, bp)
-    dlat, dlon, dh = position_rates(y[3], y[5], y[0], y[1], y[2])
+    """y = (vE, vN, vU, lat, lon, h); the latitude's sine and cosine once for both parts."""
+    sl = math.sin(y[3])
+    cl = math.cos(y[3])
+    ax, ay, az = _ballistic_accel_sc(y[0], y[1], y[2], sl, cl, y[5], air_density(y[5], bp), model, bp)
     dy[0] = ax
     dy[1] = ay
     dy[2] = az
-    dy[3] = dlat
-    dy[4] = dlon
-    dy[5] = dh
+    dy[3], dy[4], dy[5] = _pos_rates_sc(sl, cl, y[5], y[0], y[1], y[2])
 
 
 @njit
@@ -550,14 +555,15 @@ def _ballistic_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, n, i
     Vd = np.empty(3)
     for k in range(n + 1):
         t = k * h
-        Vd[0], Vd[1], Vd[2] = ballistic_accel_xyz(vel[k, 0], vel[k, 1], vel[k, 2], pos[k, 0], pos[k, 2], model, bp)
+        sl, cl, rho = math.sin(pos[k, 0]), math.cos(pos[k, 0]), air_density(pos[k, 2], bp)
+        Vd[0], Vd[1], Vd[2] = _ballistic_accel_sc(vel[k, 0], vel[k, 1], vel[k, 2], sl, cl, pos[k, 2], rho, model, bp)
         _velocity_attitude(t, vel[k], Vd, bp, euler, erate)
         att[k, :] = euler
         for i in range(3):
             samp[_S_VEL + i, k] = vel[k, i]
             samp[_S_ACC + i, k] = Vd[i]
-        samp[_S_RHO, k] = air_density(pos[k, 2], bp)
-        _put_slow(samp, k, math.sin(pos[k, 0]), math.cos(pos[k, 0]), pos[k, 2], vel[k, 0], vel[k, 1], model)
+        samp[_S_RHO, k] = rho
+        _put_slow(samp, k, sl, cl, pos[k, 2], vel[k, 0], vel[k, 1], model)
         _put_encoders(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, pb_t0, pb_th0, pb_w0, pb_acc, rip_b, decoupled, gamma0, idx, 
                       t, euler[1], enc, k)
 
