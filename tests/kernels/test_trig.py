@@ -11,12 +11,15 @@ from crmsim.kernels.rotation import ROT_SERIES_MAX
 mpmath.mp.dps = 40
 
 
-def _rows(x, fn=trig.sincos_rows, **kw):
+def _rows(x, fn=trig.sincos_rows, use_libm=False):
     """Run a row function on the 1-D array x as one row of a flat buffer; returns (sin, cos)."""
     m = x.size
     buf = np.zeros(3 * m)
     buf[:m] = x
-    fn(buf, 0, m, 2 * m, 1, m, m, **kw) if kw else fn(buf, 0, m, 2 * m, 1, m, m)
+    if fn is trig.sincos_rows:
+        fn(buf, 0, m, 2 * m, 1, m, m, use_libm)
+    else:
+        fn(buf, 0, m, 2 * m, 1, m, m)
     return buf[m:2 * m].copy(), buf[2 * m:].copy()
 
 
@@ -89,7 +92,7 @@ def test_rows_leave_other_columns_and_rows_alone():
     stride, m = 8, 5
     buf = np.full(3 * 2 * stride, -7.0)
     buf[:2 * stride] = 0.25
-    trig.sincos_rows(buf, 0, 2 * stride, 4 * stride, 2, m, stride)
+    trig.sincos_rows(buf, 0, 2 * stride, 4 * stride, 2, m, stride, False)
     sines = buf[2 * stride:4 * stride].reshape(2, stride)
     np.testing.assert_allclose(sines[:, :m], math.sin(0.25), rtol=3e-16, atol=0)
     assert np.all(sines[:, m:] == -7.0)

@@ -86,7 +86,7 @@ def sincos(x):
 
 
 @njit
-def sincos_rows(buf, x0, s0, c0, rows, m, stride, use_libm=False):
+def sincos_rows(buf, x0, s0, c0, rows, m, stride, use_libm):
     """Sines and cosines of rows of angles (rad) held in one flat array ``buf``.
 
     Row i < rows: angles buf[x0 + i stride + j], j < m; sines to buf[s0 + i stride + j], cosines to

@@ -329,7 +329,7 @@ def split_pieces(bnd, h, n):
 # 3. (segment trajectories) RK4 positions, then everything at the samples the block completes;
 # 4. a pass without branches or calls evaluates the rate and specific force at the nodes: it
 #    vectorises across pieces; the node values are then summed into the increments in time order.
-SPIN_LIBM_RATE = 1.0            # rad/s: roll rate from which the roll, A and B angles' trig is libm's (below)
+SPIN_LIBM_RATE = 1.0            # rad/s: roll rate from which the angles' trig is libm's (generate_truth)
 _XQ = (-1.0, 0.0, 1.0)          # 3-point Gauss-Legendre nodes on [-1, 1], in units of sqrt(3/5)
 _WQ = (5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0)   # and their weights
 
@@ -458,7 +458,7 @@ def _piece_inputs(motion, prog_a, prog_b, decoupled, gamma0, h, piece_k, piece_t
 
 @njit
 def _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_k, piece_t0, piece_t1, p0, m,
-                     blk, idx, state, out, samp):
+                     blk, idx, state, out, samp, use_libm):
     """Step 3 of a segment trajectory: RK4 positions over pieces p0 .. p0 + m - 1, and at each sample
     they complete the attitude, velocity, position, platform angles and the Earth terms (``samp``).
 
@@ -480,7 +480,7 @@ def _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_
         blk[(_EANG + 1) * _W + c] = seg_att0[i, 2] + seg_rate[i, 2] * tau
         blk[(_EANG + 2) * _W + c] = seg_att0[i, 1] + seg_rate[i, 1] * tau
         blk[(_EANG + 3) * _W + c] = seg_v0[i] + seg_a[i] * tau
-    sincos_rows(blk, _EANG * _W, _ESIN * _W, _ECOS * _W, 2, m, _W)
+    sincos_rows(blk, _EANG * _W, _ESIN * _W, _ECOS * _W, np.int64(2), m, _W, use_libm)
     lat, lon, hgt, vE0, vN0, vU0, sl0, cl0 = (state[0], state[1], state[2], state[3], state[4], state[5],
                                             state[6], state[7])
     for c in range(m):
@@ -762,10 +762,13 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, out):
         roll_rate_max = max(abs(bp[BP_SPIN0]), abs(bp[BP_SPIN0] - bp[BP_SPIN_DECAY] * n * h))
     # On a spinning carrier, decoupled platform A cancels the roll: the S2 rate is then the difference of
     # two large terms, and an ulp in the trig of the roll, A or B angle is worth up to |roll rate| / |S2
-    # rate| ulps of the increment.  Those rows keep libm's values there (libm and sincos differ by <= 2 ulp).
+    # rate| ulps of the increment.  There every angle's trig is libm's (sincos differs by one ulp in ~3 %).
     spinning = decoupled and roll_rate_max >= SPIN_LIBM_RATE
     kdrag = 0.5 * bp[BP_CDS] / bp[BP_MASS] if bp[BP_DRAG_ON] > 0.0 else 0.0
-    p0 = 0
+    # np.int64, not the literal 0 or a module constant: numba would compile the callees once more for
+    # every literal argument type it meets (a third of the truth's cold compile)
+    p0 = np.int64(0)
+    sample_rows = np.int64(_S_RHO) if kind == KIND_SEGMENTS else np.int64(_N_SAMP)
     while p0 < n_pieces:
         p1 = min(p0 + _W, n_pieces)
         while p1 < n_pieces and p1 > p0 and piece_k[p1] == piece_k[p1 - 1]:
@@ -774,18 +777,16 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, out):
             raise ValueError("a sample interval holds more quadrature pieces than a block (MAX_PIECES_PER_SAMPLE)")
         m = p1 - p0
         _piece_inputs(motion, prog_a, prog_b, decoupled, gamma0, h, piece_k, piece_t0, piece_t1, p0, m, idx, blk)
-        sincos_rows(blk, (_ANG + _A_GA) * _W, (_SIN + _A_GA) * _W, (_COS + _A_GA) * _W, _A_TH - _A_GA, m, _W,
-                    spinning)
-        sincos_rows(blk, (_ANG + _A_TH) * _W, (_SIN + _A_TH) * _W, (_COS + _A_TH) * _W, mid_rows - _A_TH, m, _W)
+        sincos_rows(blk, _ANG * _W, _SIN * _W, _COS * _W, mid_rows, m, _W, spinning)
         small_sincos_rows(blk, (_ANG + _A_NODE) * _W, (_SIN + _A_NODE) * _W, (_COS + _A_NODE) * _W,
                           node_rows - _A_NODE, m, _W)
         if kind == KIND_SEGMENTS:
             _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_k, piece_t0, piece_t1, p0, m,
-                             blk, idx, state, out, samp)
-            _gather_samples(piece_k, p0, m, samp, _S_RHO, blk)
+                             blk, idx, state, out, samp, spinning)
+            _gather_samples(piece_k, p0, m, samp, sample_rows, blk)
             _segment_nodes(h, m, blk)
         else:
-            _gather_samples(piece_k, p0, m, samp, _N_SAMP, blk)
+            _gather_samples(piece_k, p0, m, samp, sample_rows, blk)
             _ballistic_nodes(h, kdrag, m, blk)
         for c in range(m):               # node by node in time order, as one running sum per interval
             k = piece_k[p0 + c]
