@@ -564,7 +564,7 @@ def _ballistic_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, n, i
             samp[_S_ACC + i, k] = Vd[i]
         samp[_S_RHO, k] = rho
         _put_slow(samp, k, sl, cl, pos[k, 2], vel[k, 0], vel[k, 1], model)
-        _put_encoders(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, pb_t0, pb_th0, pb_w0, pb_acc, rip_b, decoupled, gamma0, idx, 
+        _put_encoders(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, pb_t0, pb_th0, pb_w0, pb_acc, rip_b, decoupled, gamma0, idx,
                       t, euler[1], enc, k)
 
 
@@ -750,7 +750,7 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, out):
         _put_slow(samp, 0, sl0, cl0, pos0[2], vel[0, 0], vel[0, 1], model)
         pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
         pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
-        _put_encoders(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, pb_t0, pb_th0, pb_w0, pb_acc, rip_b, decoupled, gamma0, idx, 
+        _put_encoders(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, pb_t0, pb_th0, pb_w0, pb_acc, rip_b, decoupled, gamma0, idx,
                       0.0, att[0, 1], enc, 0)
         state = np.array([pos0[0], pos0[1], pos0[2], vel[0, 0], vel[0, 1], vel[0, 2], sl0, cl0])
         mid_rows, node_rows = _A_NODE, _N_ANG
@@ -766,7 +766,7 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, out):
     spinning = decoupled and roll_rate_max >= SPIN_LIBM_RATE
     kdrag = 0.5 * bp[BP_CDS] / bp[BP_MASS] if bp[BP_DRAG_ON] > 0.0 else 0.0
     # np.int64, not the literal 0 or a module constant: numba would compile the callees once more for
-    # every literal argument type it meets (a third of the truth's cold compile)
+    # every literal argument type it meets (up to four versions of one pass)
     p0 = np.int64(0)
     sample_rows = np.int64(_S_RHO) if kind == KIND_SEGMENTS else np.int64(_N_SAMP)
     while p0 < n_pieces:
