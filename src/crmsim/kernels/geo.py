@@ -74,10 +74,10 @@ def rates(lat, h, vE, vN, model, w_ie, w_en):
 
 
 @njit(inline="always")
-def position_rates(lat, h, vE, vN, vU):
-    """(dlat/dt, dlon/dt, dh/dt) from ENU velocity (rad/s, rad/s, m/s)."""
-    rm, rn = radii(lat)
-    return vN / (rm + h), vE / ((rn + h) * math.cos(lat)), vU
+def position_rates_sc(sl, cl, h, vE, vN, vU):
+    """(dlat/dt, dlon/dt, dh/dt) from ENU velocity (rad/s, rad/s, m/s) and sin, cos of the latitude."""
+    rm, rn = radii_sc(sl)
+    return vN / (rm + h), vE / ((rn + h) * cl), vU
 
 
 @njit(inline="always")

@@ -31,7 +31,7 @@ NavOutputs = namedtuple("NavOutputs", ["ts_slot", "ts_t", "ts_e", "stats", "stat
 #: interior boundaries ``bnd`` (s), the ballistic parameters ``bp`` (BP_* layout) and the start position.
 Motion = namedtuple("Motion", ["kind", "seg_t0", "seg_v0", "seg_a", "seg_att0", "seg_rate", "bnd", "bp", "pos0"])
 
-#: One platform's angle program (kernels.truth.prog_angle): segment start times (s), angles (rad), rates
+#: One platform's angle program (kernels.truth.prog_angle, per segment): segment start times (s), angles (rad), rates
 #: (rad/s), accelerations (rad/s^2), and the motor ripple (amplitude rad/s, frequency rad/s, phase rad).
 PlatformProgram = namedtuple("PlatformProgram", ["t0", "th0", "w0", "acc", "ripple"])
 

@@ -192,7 +192,7 @@ def rot_series(c, s, x):
     Truncation after x^8 / x^9: the first omitted terms are below x^10/10! < 3e-20.
     """
     cx, sx = series_cos_sin(x)
-    return c * cx - s * sx, s * cx + c * sx
+    return rotate(c, s, cx, sx)
 
 
 @njit(inline="always")
@@ -205,10 +205,21 @@ def series_cos_sin(x):
 
 
 @njit(inline="always")
+def small_cos_sin(x):
+    """(cos x, sin x): the series below ROT_SERIES_MAX, libm above it."""
+    if abs(x) < ROT_SERIES_MAX:
+        return series_cos_sin(x)
+    return math.cos(x), math.sin(x)
+
+
+@njit(inline="always")
+def rotate(c, s, cx, sx):
+    """(cos(a + x), sin(a + x)) from the cosines and sines of a and x."""
+    return c * cx - s * sx, s * cx + c * sx
+
+
+@njit(inline="always")
 def rot_small(c, s, x):
     """(cos(a + x), sin(a + x)) from (cos a, sin a): rot_series for small x, exact trig otherwise."""
-    if abs(x) < ROT_SERIES_MAX:
-        return rot_series(c, s, x)
-    cx = math.cos(x)
-    sx = math.sin(x)
-    return c * cx - s * sx, s * cx + c * sx
+    cx, sx = small_cos_sin(x)
+    return rotate(c, s, cx, sx)

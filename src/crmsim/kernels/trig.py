@@ -22,7 +22,7 @@ import numpy as np
 
 from .._jit import njit
 from .fp import bits_to_f64, f64_to_bits, fma
-from .rotation import ROT_SERIES_MAX, series_cos_sin
+from .rotation import ROT_SERIES_MAX, series_cos_sin, small_cos_sin
 
 #: Largest |x| (rad) for which the reduction is exact to rounding (tested up to it; k < 2^22).
 SINCOS_MAX_ARG = 4.0e6
@@ -46,7 +46,6 @@ _C4 = -2.75573143513906633035e-07
 _C5 = 2.08757232129817482790e-09
 _C6 = -1.13596475577881948265e-11
 
-_SIGN = np.uint64(1 << 63)
 _ONE = np.uint64(1)
 _TWO = np.uint64(2)
 
@@ -110,9 +109,9 @@ def sincos_rows(buf, x0, s0, c0, rows, m, stride, use_libm):
 
 @njit
 def small_sincos_rows(buf, x0, s0, c0, rows, m, stride):
-    """sincos_rows for angle changes, value by value as rotation.rot_small chooses: the short series
-    below ROT_SERIES_MAX, libm above it.  A row with no angle above it (the usual case: a change over
-    part of a sample) is one loop without branches."""
+    """sincos_rows for angle changes, value by value as rotation.rot_small chooses
+    (rotation.small_cos_sin: the short series below ROT_SERIES_MAX, libm above it).  A row with no
+    angle above it (the usual case: a change over part of a sample) is one loop without branches."""
     for i in range(rows):
         x = buf[x0 + i * stride: x0 + i * stride + m]
         s = buf[s0 + i * stride: s0 + i * stride + m]
@@ -122,11 +121,7 @@ def small_sincos_rows(buf, x0, s0, c0, rows, m, stride):
                 c[j], s[j] = series_cos_sin(x[j])
         else:
             for j in range(m):
-                if abs(x[j]) < ROT_SERIES_MAX:
-                    c[j], s[j] = series_cos_sin(x[j])
-                else:
-                    s[j] = math.sin(x[j])
-                    c[j] = math.cos(x[j])
+                c[j], s[j] = small_cos_sin(x[j])
 
 
 @njit(inline="always")

@@ -26,8 +26,8 @@ import math
 import numpy as np
 
 from .._jit import njit
-from .geo import gravity_sc, radii_sc, rates_tuple_sc
-from .rotation import rot_small as _rot_small
+from .geo import gravity_sc, position_rates_sc, rates_tuple_sc
+from .rotation import rot_small as _rot_small, rotate
 from .trig import sincos, sincos_rows, small_sincos_rows
 
 KIND_SEGMENTS = 0
@@ -49,7 +49,6 @@ _LAPSE = 0.0065        # K/m, ISA troposphere
 _R_AIR = 287.05287     # J/(kg K)
 _G_ISA = 9.80665
 _ISA_EXP = _G_ISA / (_R_AIR * _LAPSE)
-
 
 
 @njit(inline="always")
@@ -94,7 +93,7 @@ def _ballistic_deriv(y, model, bp, dy):
     dy[0] = ax
     dy[1] = ay
     dy[2] = az
-    dy[3], dy[4], dy[5] = _pos_rates_sc(sl, cl, y[5], y[0], y[1], y[2])
+    dy[3], dy[4], dy[5] = position_rates_sc(sl, cl, y[5], y[0], y[1], y[2])
 
 
 @njit
@@ -152,6 +151,15 @@ def _advance(t0s, i, last, t):
 
 
 @njit(inline="always")
+def _segment_state(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, i, t):
+    """(pitch, roll, yaw, speed) of a segment trajectory at time t in its segment i (rad, m/s): the
+    Euler angles and the speed are linear in time within a segment."""
+    tau = t - seg_t0[i]
+    return (seg_att0[i, 0] + seg_rate[i, 0] * tau, seg_att0[i, 1] + seg_rate[i, 1] * tau,
+            seg_att0[i, 2] + seg_rate[i, 2] * tau, seg_v0[i] + seg_a[i] * tau)
+
+
+@njit(inline="always")
 def _hermite(p0, p1, d0, d1, h, s):
     s2 = s * s
     s3 = s2 * s
@@ -166,13 +174,6 @@ def _piece_end(bnd, j, tb):
     if j < bnd.shape[0] and bnd[j] < tb:
         return bnd[j]
     return tb
-
-
-@njit(inline="always")
-def _pos_rates_sc(sl, cl, h, vE, vN, vU):
-    """(dlat/dt, dlon/dt, dh/dt) from sin/cos of the latitude (no trig call)."""
-    rm, rn = radii_sc(sl)
-    return vN / (rm + h), vE / ((rn + h) * cl), vU
 
 
 @njit(inline="always")
@@ -192,7 +193,6 @@ def _velocity_attitude(t, V, Vdot, bp, euler, erate):
     erate[1] = p0 - c * t
 
 
-
 # Platform angle programs: per platform, segments of constant angular acceleration
 #   angle(t) = th0_i + w0_i tau + acc_i tau^2 / 2,  tau = t - t0_i,  t0_i <= t < t0_{i+1}
 # plus an optional motor rate ripple amp * sin(omega t + phase) (rip = [amp, omega, phase]).
@@ -200,25 +200,10 @@ def _velocity_attitude(t, V, Vdot, bp, euler, erate):
 
 
 @njit(inline="always")
-def _prog_index(p_t0, t):
-    i = np.searchsorted(p_t0, t, side="right") - 1
-    if i < 0:
-        i = 0
-    return i
-
-
-@njit(inline="always")
-def prog_angle(p_t0, p_th0, p_w0, p_acc, rip, t):
-    """(angle, rate) of a platform program at time t (rad, rad/s)."""
-    i = _prog_index(p_t0, t)
-    return _prog_angle_at(p_t0[i], p_th0[i], p_w0[i], p_acc[i], rip[0], rip[1], rip[2], t)
-
-
-@njit(inline="always")
-def _prog_angle_at(t0, th0, w0, acc, r_amp, r_omega, r_phase, t):
-    """prog_angle at time t in the program segment that starts at t0 with angle th0, rate w0 and
-    acceleration acc, with the motor ripple (amplitude, frequency, phase); scalars only, so that no
-    array reference is counted in the kernels' loops."""
+def prog_angle(t0, th0, w0, acc, r_amp, r_omega, r_phase, t):
+    """(angle, rate) of a platform program at time t (rad, rad/s), in its segment that starts at t0
+    with angle th0, rate w0 and acceleration acc, with the motor ripple (amplitude, frequency, phase);
+    scalars only, so that no array reference is counted in the kernels' loops."""
     tau = t - t0
     ang = th0 + w0 * tau + 0.5 * acc * tau * tau
     rate = w0 + acc * tau
@@ -231,7 +216,7 @@ def _prog_angle_at(t0, th0, w0, acc, r_amp, r_omega, r_phase, t):
 @njit(inline="always")
 def prog_step(t0, w0, acc, r_amp, r_omega, r_phase, t_mid, delta):
     """(angle change from t_mid to t_mid + delta, rate at t_mid + delta) in the program segment of
-    _prog_angle_at."""
+    prog_angle."""
     tau = t_mid - t0
     w_mid = w0 + acc * tau
     dang = w_mid * delta + 0.5 * acc * delta * delta
@@ -368,9 +353,8 @@ _N_ROWS = _ECOS + 2
 @njit(inline="always")
 def _turn(blk, a, x, c):
     """(cos(a + x), sin(a + x)) at piece column c from the block's cosine and sine rows of angles a and x."""
-    ca, sa = blk[(_COS + a) * _W + c], blk[(_SIN + a) * _W + c]
-    cx, sx = blk[(_COS + x) * _W + c], blk[(_SIN + x) * _W + c]
-    return ca * cx - sa * sx, sa * cx + ca * sx
+    return rotate(blk[(_COS + a) * _W + c], blk[(_SIN + a) * _W + c], blk[(_COS + x) * _W + c],
+                  blk[(_SIN + x) * _W + c])
 
 
 @njit(inline="always")
@@ -409,23 +393,21 @@ def _piece_inputs(motion, prog_a, prog_b, decoupled, gamma0, h, piece_k, piece_t
         if kind == KIND_SEGMENTS:
             idx[0] = _advance(seg_t0, idx[0], last_seg, mid)
             i = idx[0]
-            tau = mid - seg_t0[i]
-            dth_r, dga_r, dps_r = seg_rate[i, 0], seg_rate[i, 1], seg_rate[i, 2]
-            ga_m = seg_att0[i, 1] + dga_r * tau
-            ga_rate_m = dga_r
-            blk[(_ANG + _A_TH) * _W + c] = seg_att0[i, 0] + dth_r * tau
-            blk[(_ANG + _A_PS) * _W + c] = seg_att0[i, 2] + dps_r * tau
+            dth_r, ga_rate_m, dps_r = seg_rate[i, 0], seg_rate[i, 1], seg_rate[i, 2]
+            th_m, ga_m, ps_m, v_m = _segment_state(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, i, mid)
+            blk[(_ANG + _A_TH) * _W + c] = th_m
+            blk[(_ANG + _A_PS) * _W + c] = ps_m
             blk[(_PIN + _P_DTH) * _W + c] = dth_r
             blk[(_PIN + _P_DPS) * _W + c] = dps_r
-            blk[(_PIN + _P_V) * _W + c] = seg_v0[i] + seg_a[i] * tau
+            blk[(_PIN + _P_V) * _W + c] = v_m
             blk[(_PIN + _P_A) * _W + c] = seg_a[i]
         else:
             ga_m = bp[BP_GAMMA0] + bp[BP_SPIN0] * mid - 0.5 * spin_decay * mid * mid
             ga_rate_m = bp[BP_SPIN0] - spin_decay * mid
         a_t0, a_th0, a_w0, a_acc = pa_t0[ia], pa_th0[ia], pa_w0[ia], pa_acc[ia]
         b_t0, b_th0, b_w0, b_acc = pb_t0[ib], pb_th0[ib], pb_w0[ib], pb_acc[ib]
-        al_p, _ = _prog_angle_at(a_t0, a_th0, a_w0, a_acc, ra0, ra1, ra2, mid)
-        be_m, _ = _prog_angle_at(b_t0, b_th0, b_w0, b_acc, rb0, rb1, rb2, mid)
+        al_p, _ = prog_angle(a_t0, a_th0, a_w0, a_acc, ra0, ra1, ra2, mid)
+        be_m, _ = prog_angle(b_t0, b_th0, b_w0, b_acc, rb0, rb1, rb2, mid)
         blk[(_ANG + _A_GA) * _W + c] = ga_m
         blk[(_ANG + _A_AL) * _W + c] = al_p - (ga_m - gamma0) if decoupled else al_p
         blk[(_ANG + _A_BE) * _W + c] = be_m
@@ -474,12 +456,11 @@ def _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_
     for c in range(m):                       # pitch and yaw at every piece end
         t1 = piece_t1[p0 + c]
         idx[3] = _advance(seg_t0, idx[3], last_seg, t1)
-        i = idx[3]
-        tau = t1 - seg_t0[i]
-        blk[(_EANG + 0) * _W + c] = seg_att0[i, 0] + seg_rate[i, 0] * tau
-        blk[(_EANG + 1) * _W + c] = seg_att0[i, 2] + seg_rate[i, 2] * tau
-        blk[(_EANG + 2) * _W + c] = seg_att0[i, 1] + seg_rate[i, 1] * tau
-        blk[(_EANG + 3) * _W + c] = seg_v0[i] + seg_a[i] * tau
+        th, ga, ps, v = _segment_state(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, idx[3], t1)
+        blk[_EANG * _W + c] = th
+        blk[(_EANG + 1) * _W + c] = ps
+        blk[(_EANG + 2) * _W + c] = ga
+        blk[(_EANG + 3) * _W + c] = v
     sincos_rows(blk, _EANG * _W, _ESIN * _W, _ECOS * _W, np.int64(2), m, _W, use_libm)
     lat, lon, hgt, vE0, vN0, vU0, sl0, cl0 = (state[0], state[1], state[2], state[3], state[4], state[5],
                                             state[6], state[7])
@@ -498,13 +479,13 @@ def _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_
         # the step, whose divisions and square roots are a chain the processor cannot overlap.
         if not (vE0 == 0.0 and vN0 == 0.0 and vU0 == 0.0 and v == 0.0 and vEm == 0.0 and vNm == 0.0
                 and vUm == 0.0):
-            k1a, k1b, k1c = _pos_rates_sc(sl0, cl0, hgt, vE0, vN0, vU0)
+            k1a, k1b, k1c = position_rates_sc(sl0, cl0, hgt, vE0, vN0, vU0)
             cl, sl = _rot_small(cl0, sl0, 0.5 * dt * k1a)
-            k2a, k2b, k2c = _pos_rates_sc(sl, cl, hgt + 0.5 * dt * k1c, vEm, vNm, vUm)
+            k2a, k2b, k2c = position_rates_sc(sl, cl, hgt + 0.5 * dt * k1c, vEm, vNm, vUm)
             cl, sl = _rot_small(cl0, sl0, 0.5 * dt * k2a)
-            k3a, k3b, k3c = _pos_rates_sc(sl, cl, hgt + 0.5 * dt * k2c, vEm, vNm, vUm)
+            k3a, k3b, k3c = position_rates_sc(sl, cl, hgt + 0.5 * dt * k2c, vEm, vNm, vUm)
             cl, sl = _rot_small(cl0, sl0, dt * k3a)
-            k4a, k4b, k4c = _pos_rates_sc(sl, cl, hgt + dt * k3c, vE1, vN1, vU1)
+            k4a, k4b, k4c = position_rates_sc(sl, cl, hgt + dt * k3c, vE1, vN1, vU1)
             lat += dt / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
             lon += dt / 6.0 * (k1b + 2.0 * k2b + 2.0 * k3b + k4b)
             hgt += dt / 6.0 * (k1c + 2.0 * k2c + 2.0 * k3c + k4c)
@@ -537,8 +518,8 @@ def _put_encoders(a_t0, a_th0, a_w0, a_acc, rip_a, b_t0, b_th0, b_w0, b_acc, rip
     idx[4] = _advance(a_t0, idx[4], a_t0.shape[0] - 1, t)
     idx[5] = _advance(b_t0, idx[5], b_t0.shape[0] - 1, t)
     i, j = idx[4], idx[5]
-    al_p, _ = _prog_angle_at(a_t0[i], a_th0[i], a_w0[i], a_acc[i], rip_a[0], rip_a[1], rip_a[2], t)
-    be_p, _ = _prog_angle_at(b_t0[j], b_th0[j], b_w0[j], b_acc[j], rip_b[0], rip_b[1], rip_b[2], t)
+    al_p, _ = prog_angle(a_t0[i], a_th0[i], a_w0[i], a_acc[i], rip_a[0], rip_a[1], rip_a[2], t)
+    be_p, _ = prog_angle(b_t0[j], b_th0[j], b_w0[j], b_acc[j], rip_b[0], rip_b[1], rip_b[2], t)
     enc[k, 0] = al_p - (gamma - gamma0) if decoupled else al_p
     enc[k, 1] = be_p
 
@@ -733,17 +714,15 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, out):
     idx = np.zeros(6, np.int64)
     if kind == KIND_SEGMENTS:
         gamma0 = motion.seg_att0[0, 1]
-        seg_t0, seg_att0, seg_rate = motion.seg_t0, motion.seg_att0, motion.seg_rate
+        seg_t0 = motion.seg_t0
         # sample 0
         i0 = _advance(seg_t0, 0, seg_t0.shape[0] - 2, 0.0)
-        tau = 0.0 - seg_t0[i0]
-        th0 = seg_att0[i0, 0] + seg_rate[i0, 0] * tau
-        ps0 = seg_att0[i0, 2] + seg_rate[i0, 2] * tau
+        th0, ga0, ps0, v0 = _segment_state(seg_t0, motion.seg_v0, motion.seg_a, motion.seg_att0, motion.seg_rate,
+                                           i0, 0.0)
         st0, ct0 = sincos(th0)
         sp0, cp0 = sincos(ps0)
-        v0 = motion.seg_v0[i0] + motion.seg_a[i0] * tau
         pos0 = motion.pos0
-        att[0, 0], att[0, 1], att[0, 2] = th0, seg_att0[i0, 1] + seg_rate[i0, 1] * tau, ps0
+        att[0, 0], att[0, 1], att[0, 2] = th0, ga0, ps0
         vel[0, 0], vel[0, 1], vel[0, 2] = v0 * (-sp0 * ct0), v0 * (cp0 * ct0), v0 * st0
         pos[0, 0], pos[0, 1], pos[0, 2] = pos0[0], pos0[1], pos0[2]
         sl0, cl0 = math.sin(pos0[0]), math.cos(pos0[0])
@@ -754,7 +733,7 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, out):
                       0.0, att[0, 1], enc, 0)
         state = np.array([pos0[0], pos0[1], pos0[2], vel[0, 0], vel[0, 1], vel[0, 2], sl0, cl0])
         mid_rows, node_rows = _A_NODE, _N_ANG
-        roll_rate_max = np.max(np.abs(seg_rate[:, 1]))
+        roll_rate_max = np.max(np.abs(motion.seg_rate[:, 1]))
     else:
         gamma0 = bp[BP_GAMMA0]
         _ballistic_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, n, idx, out, samp)
