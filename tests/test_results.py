@@ -63,6 +63,52 @@ def test_consolidated_file_is_sorted_and_has_provenance(study_dir):
     assert schema.remove_metadata().equals(results.RUNS_SCHEMA)
 
 
+def test_consolidation_merges_interleaved_files_a_row_group_at_a_time(study_dir, tmp_path, monkeypatch):
+    """Rows whose order is known by construction (draw 0..59, scattered over five files in a shuffled
+    order), consolidated in row groups of 7 with a cache too small to keep any file: every row lands at
+    its draw, every column intact, the groups of the requested size."""
+    base = pq.read_table(study_dir / "runs.parquet").to_pandas()
+    rng = np.random.default_rng(5)
+    n = 60
+    rows = base.iloc[rng.integers(0, len(base), n)].reset_index(drop=True)
+    for c in ("study", "trajectory", "imu_model", "scheme"):
+        rows[c] = rows[c].astype(str)
+    rows["study"], rows["trajectory"], rows["imu_model"], rows["scheme"] = "st", "stationary", "t1", "crm"
+    rows["omega_r1_dps"], rows["K"] = 60.0, 2.0
+    rows["draw"] = rng.permutation(n)
+    rows["run_id"] = [f"r{d:03d}" for d in rows["draw"]]
+    rows["ph_final_m"] = rows["draw"] * 0.5            # a value that names its row
+    files = []
+    for i in range(5):
+        f = tmp_path / "runs" / f"part{i}.parquet"
+        results.write_runs(rows.iloc[i::5], f)
+        files.append(f)
+    out = results.consolidate_files(files, tmp_path / "runs.parquet", row_group_size=7, cache_bytes=1)
+    meta = pq.ParquetFile(out).metadata
+    assert [meta.row_group(g).num_rows for g in range(meta.num_row_groups)] == [7] * 8 + [4]
+    got = pd.read_parquet(out)
+    np.testing.assert_array_equal(got["draw"].to_numpy(), np.arange(n))
+    np.testing.assert_array_equal(got["ph_final_m"].to_numpy(), np.arange(n) * 0.5)
+    want = rows.sort_values("draw").reset_index(drop=True)
+    for c in results.RUNS_SCHEMA.names:
+        a, b = got[c], want[c]
+        if isinstance(a.dtype, pd.CategoricalDtype):
+            a, b = a.astype(str), b.astype(str)
+        pd.testing.assert_series_equal(a, b, check_names=False, check_dtype=False)
+    # with room to keep them, each file is decoded once, and the file is the same
+    reads = []
+    real_read = pq.read_table
+    monkeypatch.setattr(pq, "read_table", lambda f, **kw: reads.append((f, "columns" in kw)) or real_read(f, **kw))
+    again = results.consolidate_files(files[::-1], tmp_path / "again.parquet", row_group_size=7)
+    assert again.read_bytes() == out.read_bytes()
+    assert sorted(f for f, keys_only in reads if not keys_only) == sorted(map(str, files))
+
+
+def test_consolidating_no_files_writes_an_empty_table(tmp_path):
+    out = results.consolidate_files([], tmp_path / "runs.parquet")
+    assert pq.read_schema(out).remove_metadata().equals(results.RUNS_SCHEMA) and pq.read_metadata(out).num_rows == 0
+
+
 def test_interrupted_write_leaves_nothing_readable(study_dir, monkeypatch, tmp_path):
     target = tmp_path / "runs" / "chunk~0009.parquet"
     table = pq.read_table(study_dir / "runs.parquet")

@@ -129,6 +129,8 @@ def run_chunk(rows: list[dict], imu_models: dict, options: dict, runs_out, times
 #: summary name -> (runs column, absolute value?) of every measure (crmsim.metrics.MEASURES)
 SUMMARY_MEASURES = {metrics.summary_name(m): spec[:2] for m, spec in metrics.MEASURES.items()}
 GRID_COLUMNS = ["study", "trajectory", "imu_model", "scheme", "K", "omega_r1_dps", "omega_r2_dps"]
+#: the runs columns summarize reads
+SUMMARY_INPUT_COLUMNS = GRID_COLUMNS + ["status"] + sorted({column for column, _ in SUMMARY_MEASURES.values()})
 
 
 def summarize(runs: pd.DataFrame) -> pd.DataFrame:
@@ -155,8 +157,9 @@ def summarize(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def consolidate_runs(runs_files, runs_out):
-    """The consolidated runs.parquet of exactly these chunk files (the aggregate rule's runs output)."""
-    results.write_consolidated(read_runs_files(runs_files), runs_out)
+    """The consolidated runs.parquet of exactly these chunk files (the aggregate rule's runs output), written
+    a row group at a time (results.consolidate_files: memory bounded whatever the size of the study)."""
+    results.consolidate_files(runs_files, runs_out)
     return runs_out
 
 
@@ -165,9 +168,8 @@ def aggregate_study(runs_files, timeseries_files, runs_out, summary_out, timeser
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    df = read_runs_files(runs_files)
-    results.write_consolidated(df, runs_out)
-    summ = summarize(df)
+    consolidate_runs(runs_files, runs_out)
+    summ = summarize(pq.read_table(runs_out, columns=SUMMARY_INPUT_COLUMNS).to_pandas())
     results.write_table_atomic(pa.Table.from_pandas(summ, preserve_index=False), summary_out)
     ts = [pq.read_table(f, schema=results.TIMESERIES_SCHEMA) for f in sorted(map(str, timeseries_files))]
     tst = pa.concat_tables(ts) if ts else results.TIMESERIES_SCHEMA.empty_table()

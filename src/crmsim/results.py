@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from . import __version__, imu, metrics, units
@@ -194,9 +195,96 @@ def write_chunk(runs: pd.DataFrame, timeseries: pd.DataFrame, runs_path, timeser
 CONSOLIDATED_ROW_GROUP = 65536
 
 
-def write_consolidated(df: pd.DataFrame, out, row_group_size: int = CONSOLIDATED_ROW_GROUP) -> Path:
-    """A study's runs.parquet: the rows in the canonical order (sort_runs), in row groups."""
-    write_table_atomic(to_table(sort_runs(df), RUNS_SCHEMA), out, row_group_size=row_group_size)
+#: Decoded chunk files a consolidation may keep between row groups (bytes of Arrow buffers).
+CONSOLIDATION_CACHE_BYTES = 256 * 2**20
+
+
+class _DecodedFiles:
+    """Chunk files decoded for the row groups of a consolidation that need them.
+
+    ``uses[i]`` is the ascending list of row groups that draw on file ``i``; a row group
+    takes its files in ascending order.  A file is dropped after its last row group;
+    when the decoded files exceed ``cache_bytes``, the one needed again furthest ahead
+    goes first (the best choice when every future use is known), so a study whose files
+    all feed every row group rereads as few of them as the budget allows.
+    """
+
+    def __init__(self, files: list[str], uses: dict[int, list[int]], cache_bytes: int):
+        self.files, self.uses, self.cache_bytes = files, uses, cache_bytes
+        self.kept: dict[int, pa.Table] = {}
+        self.size: dict[int, int] = {}                   # bytes of each kept file (Table.nbytes is not free)
+
+    def _next_use(self, j: int, group: int, i: int) -> int:
+        """The next row group needing file j while group ``group`` takes file i."""
+        u = self.uses[j]
+        k = int(np.searchsorted(u, group if j > i else group + 1, side="left"))
+        return u[k] if k < len(u) else 1 << 62
+
+    def get(self, i: int, group: int) -> pa.Table:
+        if i not in self.kept:
+            table = pq.read_table(self.files[i], schema=RUNS_SCHEMA)
+            # plain strings: the files' dictionaries differ; a row group's is built afresh, as to_table does
+            self.kept[i] = pa.Table.from_arrays([c.cast(pa.string()) if pa.types.is_dictionary(c.type) else c
+                                                 for c in table.columns], names=table.column_names).combine_chunks()
+            self.size[i] = self.kept[i].nbytes
+            others = sorted((j for j in self.kept if j != i), key=lambda j: self._next_use(j, group, i))
+            while others and sum(self.size.values()) > self.cache_bytes:
+                self._drop(others.pop())
+        return self.kept[i]
+
+    def _drop(self, i: int):
+        del self.kept[i], self.size[i]
+
+    def done_with(self, group: int):
+        for i in [i for i in self.kept if self.uses[i][-1] <= group]:
+            self._drop(i)
+
+
+def consolidate_files(files, out, row_group_size: int = CONSOLIDATED_ROW_GROUP,
+                      cache_bytes: int = CONSOLIDATION_CACHE_BYTES) -> Path:
+    """Write the rows of chunk files to one runs.parquet in the canonical order, a row group at a time.
+
+    The same rows as sort_runs of all of them, without holding them: the sort keys of every row are read
+    first (SORT_KEYS, a few columns), then each row group is gathered from the chunk files it draws on,
+    decoded files kept within ``cache_bytes`` for the groups that follow (_DecodedFiles).  Memory is
+    bounded by the keys, the budget and one row group whatever the size of the study.  A file of an older
+    results format is refused before anything is written (check_runs_format).
+    """
+    files = sorted(map(str, files))
+    for f in files:
+        check_runs_format(f)
+    key_tables = [pq.read_table(f, columns=SORT_KEYS, schema=RUNS_SCHEMA) for f in files]
+    if not key_tables:
+        write_table_atomic(RUNS_SCHEMA.empty_table(), out, row_group_size=row_group_size)
+        return Path(out)
+    starts = np.cumsum([0] + [t.num_rows for t in key_tables])
+    order = canonical_order(pa.concat_tables(key_tables))
+    del key_tables
+    source_file = np.searchsorted(starts, order, side="right") - 1
+    source_row = order - starts[source_file]
+    bounds = list(range(0, len(order), row_group_size)) + [len(order)]
+    groups = [(source_file[s:e], source_row[s:e]) for s, e in zip(bounds[:-1], bounds[1:])]
+    uses: dict[int, list[int]] = {}
+    for g, (f_ids, _) in enumerate(groups):
+        for i in np.unique(f_ids).tolist():
+            uses.setdefault(i, []).append(g)
+    decoded = _DecodedFiles(files, uses, cache_bytes)
+
+    def write(tmp):
+        with pq.ParquetWriter(tmp, RUNS_SCHEMA, compression="zstd") as writer:
+            for g, (f_ids, rows) in enumerate(groups):
+                parts, positions = [], []
+                for i in np.unique(f_ids):
+                    at = np.flatnonzero(f_ids == i)
+                    parts.append(decoded.get(int(i), g).take(pa.array(rows[at])))
+                    positions.append(at)
+                decoded.done_with(g)
+                group = pa.concat_tables(parts).take(pa.array(np.argsort(np.concatenate(positions), kind="stable")))
+                cols = [c.combine_chunks().dictionary_encode().cast(f.type) if pa.types.is_dictionary(f.type)
+                        else c for c, f in zip(group.columns, RUNS_SCHEMA)]
+                writer.write_table(pa.Table.from_arrays(cols, schema=RUNS_SCHEMA), row_group_size=row_group_size)
+
+    atomic_write(out, write, "output")
     return Path(out)
 
 
@@ -233,7 +321,7 @@ def read_runs_table(path) -> pa.Table:
 
     p = Path(path)
     if p.is_dir():
-        files = sorted(str(f) for f in p.rglob("*.parquet") if not f.name.startswith((".", "_")))
+        files = runs_files(p)
         if not files:
             return RUNS_SCHEMA.empty_table()
         for f in files:
@@ -254,15 +342,30 @@ def load(path) -> pd.DataFrame:
     return df
 
 
+def canonical_order(keys: pa.Table) -> np.ndarray:
+    """Positions of the rows of ``keys`` (a table holding SORT_KEYS) in the canonical order of a consolidated
+    file: SORT_KEYS ascending, text in code-point order (dictionary columns by their text, not their codes),
+    missing values last, ties in their order in ``keys`` (Arrow's sort is stable)."""
+    cols = [keys.column(c) for c in SORT_KEYS]
+    cols = [c.cast(pa.string()) if pa.types.is_dictionary(c.type) else c for c in cols]
+    table = pa.Table.from_arrays(cols, names=SORT_KEYS)
+    return pc.sort_indices(table, sort_keys=[(c, "ascending") for c in SORT_KEYS]).to_numpy().astype(np.int64)
+
+
 def sort_runs(df: pd.DataFrame) -> pd.DataFrame:
-    """Rows in the canonical order of the consolidated file (SORT_KEYS; text order for dictionary
-    columns, whose category order would follow first appearance)."""
-    keys = df[SORT_KEYS].astype({c: str for c in SORT_KEYS if isinstance(df[c].dtype, pd.CategoricalDtype)})
-    return df.loc[keys.sort_values(SORT_KEYS, kind="mergesort").index].reset_index(drop=True)
+    """Rows in the canonical order of the consolidated file (canonical_order)."""
+    order = canonical_order(pa.Table.from_pandas(df[SORT_KEYS], preserve_index=False))
+    return df.iloc[order].reset_index(drop=True)
+
+
+def runs_files(folder) -> list[str]:
+    """The chunk files under a runs folder, sorted (names starting with '.' or '_' are temporary files of an
+    interrupted write: never read)."""
+    return sorted(str(f) for f in Path(folder).rglob("*.parquet") if not f.name.startswith((".", "_")))
 
 
 def consolidate(study_dir, out=None, row_group_size: int = CONSOLIDATED_ROW_GROUP) -> Path:
     """Merge ``<study>/runs/`` into the sorted ``<study>/runs.parquet`` (the users' entry point)."""
     study_dir = Path(study_dir)
     out = Path(out) if out is not None else study_dir / "runs.parquet"
-    return write_consolidated(read_runs_table(study_dir / "runs").to_pandas(), out, row_group_size)
+    return consolidate_files(runs_files(study_dir / "runs"), out, row_group_size)
