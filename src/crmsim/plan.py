@@ -150,7 +150,8 @@ def expand_study(cfg: dict, study: str) -> pd.DataFrame:
     ts_draws = int(ts.get("draws", 0))
     ts_traj = set(ts.get("trajectories", _as_list("trajectories", st["trajectories"])))
     seed = int(cfg["seed"])
-    rows = []
+    # column by column, a setting's draws at a time: a row per dict would hold ~1 kB per run
+    columns: dict[str, list] = {c: [] for c in PLAN_COLUMNS}
     for traj in _as_list(f"studies.{study}.trajectories", st["trajectories"]):
         dur = durations.get(traj, float("nan")) if isinstance(durations, dict) else float(durations)
         for i, entry in enumerate(_as_list(f"studies.{study}.schemes", st["schemes"])):
@@ -162,10 +163,11 @@ def expand_study(cfg: dict, study: str) -> pd.DataFrame:
                                 earth=st.get("earth", cfg["earth"]),
                                 rate_hz=float(st.get("rate_hz", cfg["rate_hz"])), duration_s=float(dur),
                                 spin=st.get("spin", cfg["spin"]), scheme_options=opts, timeseries=False)
-                    for d, rid in zip(range(draws), run_ids(base, digests[m], range(draws))):
-                        rows.append({**base, "draw": d, "timeseries": bool(d < ts_draws and traj in ts_traj),
-                                     "run_id": rid})
-    df = pd.DataFrame(rows, columns=PLAN_COLUMNS)
+                    per_draw = {"draw": range(draws), "run_id": run_ids(base, digests[m], range(draws)),
+                                "timeseries": [d < ts_draws and traj in ts_traj for d in range(draws)]}
+                    for c, values in columns.items():
+                        values.extend(per_draw[c] if c in per_draw else [base[c]] * draws)
+    df = pd.DataFrame(columns, columns=PLAN_COLUMNS)
     df = df.drop_duplicates("run_id").reset_index(drop=True)
     return df
 
@@ -249,7 +251,7 @@ def assign_chunks(plan: pd.DataFrame, run_samples_per_chunk: float) -> pd.DataFr
     if not run_samples_per_chunk > 0:
         from .errors import ConfigError
         raise ConfigError("chunk.run_samples", run_samples_per_chunk, "> 0")
-    plan = sort_plan(plan).copy()
+    plan = sort_plan(plan)                  # a new frame (copy-on-write): adding its chunk column leaves the caller's alone
     samples = estimated_samples(plan)
     labels = np.empty(len(plan), dtype=object)
     setting = plan.groupby(SETTING_COLUMNS, dropna=False, sort=False).ngroup().to_numpy()
@@ -263,5 +265,5 @@ def assign_chunks(plan: pd.DataFrame, run_samples_per_chunk: float) -> pd.DataFr
         blocks = draw[idx] // draws_per_block
         names = {int(b): chunk_label(traj[i0], model[i0], w1[i0], int(b)) for b in np.unique(blocks)}
         labels[idx] = [names[b] for b in blocks.tolist()]
-    plan["chunk"] = labels.astype(str)
+    plan["chunk"] = pd.array(labels, dtype="str")      # not labels.astype(str): a fixed-width copy of every label
     return plan
