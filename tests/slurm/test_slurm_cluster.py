@@ -3,7 +3,7 @@ and on a real SLURM, tests/slurm/slurm_cluster.py (Debian's slurm-wlm and munge 
 missing, a one-node cluster on loopback, the tiny study through the profile compared with a local run).
 That one needs root and takes minutes, so it runs where CRMSIM_SLURM_TEST=1 or CI is set (.ci/run sets
 the first) and fails there if it cannot install or start SLURM; elsewhere it is skipped with that reason.
-Its local reference is the session's finished tiny study (tests/conftest.py: tiny_study), not a run of its own.
+Its local reference is a run of its own in the same environment as the SLURM run (see the test's comment).
 """
 import os
 import subprocess
