@@ -83,9 +83,8 @@ R_ACT = R_MAXS + NQ    # 1 while the run goes on, 0 once diverged
 R_NERR = R_ACT + 1     # error evaluations so far
 R_STAT = R_NERR + 1
 R_TSTOP = R_STAT + 1
-R_BAD = R_TSTOP + 1    # non-finite errors at this evaluation
 # uint64 rows (through a uint64 view of the same buffer)
-R_S = R_BAD + 1        # xoshiro256** noise state, STATE_WORDS words
+R_S = R_TSTOP + 1       # xoshiro256** noise state, STATE_WORDS words
 NW = R_S + STATE_WORDS
 
 # shared truth of the i-th evaluation epoch, ET[i, .] (rows in evaluation order, nothing else:
@@ -309,13 +308,16 @@ def draw_epoch_normals(U, has_white, has_gm, two):
 def _stat_update(W, q, j, act, first):
     """Fold error q of lane j into its statistics (if the lane is active); 1.0 if the error is not finite."""
     L = LANES
+    # every row loaded before any select: a load inside the ternary's else is conditional, and LLVM then
+    # emits masked loads and stores (vmaskmovpd), which cost about 12 cycles each on Zen 2/3
     x = W[(R_EQ + q) * L + j]
+    max_abs, max_signed, final = W[(R_MAXA + q) * L + j], W[(R_MAXS + q) * L + j], W[(R_FIN + q) * L + j]
     ax_ = abs(x)
-    new_max = act & ((ax_ > W[(R_MAXA + q) * L + j]) | first)
+    new_max = act & ((ax_ > max_abs) | first)
     W[(R_SSQ + q) * L + j] += x * x if act else 0.0
-    W[(R_MAXA + q) * L + j] = ax_ if new_max else W[(R_MAXA + q) * L + j]
-    W[(R_MAXS + q) * L + j] = x if new_max else W[(R_MAXS + q) * L + j]
-    W[(R_FIN + q) * L + j] = x if act else W[(R_FIN + q) * L + j]
+    W[(R_MAXA + q) * L + j] = ax_ if new_max else max_abs
+    W[(R_MAXS + q) * L + j] = x if new_max else max_signed
+    W[(R_FIN + q) * L + j] = x if act else final
     return 0.0 if x - x == 0.0 else 1.0        # x - x is 0 exactly when x is finite
 
 
@@ -486,31 +488,31 @@ def _lane_errors(U, ET, e):
 
 
 @njit(fastmath={"contract"})
-def _lane_statistics(U, nl, t_k, div_bound_m):
-    """Fold the errors of this epoch (rows R_EQ..) into the statistics of the first nl lanes, stop the
+def _lane_statistics(U, t_k, div_bound_m):
+    """Fold the errors of this epoch (rows R_EQ..) into the statistics of every lane of the tile, stop the
     lanes that diverged (status, stop time t_k); the number of lanes still active.  Out of line, as
-    ``_lane_errors``."""
+    ``_lane_errors``.  Padding lanes are folded too (their statistics are never read)."""
     W = U.view(np.float64)
     L = LANES
-    # statistics, branch-free: one pass per quantity over the lanes (a loop of constant trip count
-    # that LLVM unrolls, so each pass sees constant rows and is vectorised like the other lane loops)
-    for j in range(nl):
-        act = W[R_ACT * L + j] != 0.0
-        W[R_NERR * L + j] += 1.0 if act else 0.0
-        W[R_BAD * L + j] = 0.0
-    for q in range(NQ):
-        for j in range(nl):
-            act = W[R_ACT * L + j] != 0.0
-            first = W[R_NERR * L + j] == 1.0
-            W[R_BAD * L + j] += _stat_update(W, q, j, act, first)
+    # one loop over the lanes, the fifteen quantities unrolled inside it, as in _lane_errors: a body this
+    # large is not unrolled across lanes first, so LLVM vectorises the lane loop (a pass per quantity over
+    # the lanes was unrolled into scalar code instead)
     n_active = 0         # an integer count: a float sum across lanes would need reassociation
-    for j in range(nl):
-        act = W[R_ACT * L + j] != 0.0
-        bad = act & ((W[R_BAD * L + j] > 0.0) | (W[(R_EQ + Q_P3) * L + j] > div_bound_m))
-        W[R_STAT * L + j] = float(STATUS_DIVERGED) if bad else W[R_STAT * L + j]
-        W[R_TSTOP * L + j] = t_k if bad else W[R_TSTOP * L + j]
-        W[R_ACT * L + j] = 0.0 if bad else W[R_ACT * L + j]
-        n_active += 1 if W[R_ACT * L + j] != 0.0 else 0
+    for j in range(L):
+        active, status, t_stop = W[R_ACT * L + j], W[R_STAT * L + j], W[R_TSTOP * L + j]
+        act = active != 0.0
+        nerr = W[R_NERR * L + j] + (1.0 if act else 0.0)
+        W[R_NERR * L + j] = nerr
+        first = nerr == 1.0
+        nonfinite = 0.0
+        for q in range(NQ):
+            nonfinite += _stat_update(W, q, j, act, first)
+        bad = act & ((nonfinite > 0.0) | (W[(R_EQ + Q_P3) * L + j] > div_bound_m))
+        W[R_STAT * L + j] = float(STATUS_DIVERGED) if bad else status
+        W[R_TSTOP * L + j] = t_k if bad else t_stop
+        still = 0.0 if bad else active
+        W[R_ACT * L + j] = still
+        n_active += 1 if still != 0.0 else 0
     return n_active
 
 
@@ -532,7 +534,6 @@ def navigate_tile(truth, draws, settings, out, ET, lane_draw):
     h, model, enc_model, div_bound_m, err_every, ts_every = settings
     ts_slot, ts_t, ts_e, stats, status, t_stop, n_ts = out
     L = LANES
-    nl = lane_draw.shape[0]
     n = dth.shape[0]
     # one buffer for everything the lane loops touch: the compiler then proves the
     # rows independent (constant offsets into one object) and vectorises the loops
@@ -851,7 +852,7 @@ def navigate_tile(truth, draws, settings, out, ET, lane_draw):
                     NTS[j] += 1
         if not err_due:
             continue
-        if _lane_statistics(U, nl, k * h, div_bound_m) == 0:
+        if _lane_statistics(U, k * h, div_bound_m) == 0:
             break
 
     for j in range(L):
