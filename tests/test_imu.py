@@ -25,6 +25,23 @@ def test_skew_installation_is_paper_eq16():
     np.testing.assert_allclose(N @ v, -np.cross(G, v))
 
 
+def test_sensor_matrix_reads_as_the_error_model_and_stacks_to_the_bit():
+    """M = I + diag(scale factor) + N: a reading of a known rate is (1 + s_i) w_i + sum_j N_ij w_j; the
+    stacked form (a study's every draw of a setting at once) equals each draw's own matrix exactly."""
+    spec = imu.resolve_model({"spec": "paper_table1", "distribution": "normal"})
+    draws = [imu.draw_imu(spec, 3, d) for d in range(50)]
+    w = np.array([0.2, -1.3, 0.7])
+    d = draws[0]
+    s, N = d.gyro_scale_factor, d.gyro_misalignment
+    expected = np.array([(1.0 + s[i]) * w[i] + sum(N[i, j] * w[j] for j in range(3)) for i in range(3)])
+    np.testing.assert_allclose(d.gyro_sensor_matrix() @ w, expected, rtol=0, atol=1e-15)
+    assert np.all(s != 0.0) and np.all(N[~np.eye(3, dtype=bool)] != 0.0)    # both parts drawn, so both read
+    stacked = imu.sensor_matrix(np.stack([d.accel_scale_factor for d in draws]),
+                                np.stack([d.accel_misalignment for d in draws]))
+    assert stacked.shape == (50, 3, 3)
+    for k, d in enumerate(draws):
+        assert stacked[k].tobytes() == d.accel_sensor_matrix().tobytes()
+
 def test_fixed_draws_use_the_values_and_normal_draws_scatter():
     fixed = imu.load_imu_spec("paper_table1")
     d = imu.draw_imu(fixed, 0, 9)

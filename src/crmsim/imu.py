@@ -63,6 +63,17 @@ def skew_installation(G) -> np.ndarray:
     return np.array([[0.0, gz, -gy], [-gz, 0.0, gx], [gy, -gx, 0.0]])
 
 
+def sensor_matrix(scale_factor, misalignment) -> np.ndarray:
+    """M = I + diag(scale factor) + N (dimensionless, S2 axes) of one draw (shapes (3,) and (3, 3)) or of
+    many at once (shapes (D, 3) and (D, 3, 3)): the same sums in the same order either way, so a stacked
+    matrix equals the single draw's to the bit (studies stack thousands of draws per setting)."""
+    sf = np.asarray(scale_factor, dtype=float)
+    diagonal = np.zeros(sf.shape + (3,))
+    axis = np.arange(3)
+    diagonal[..., axis, axis] = sf
+    return (np.eye(3) + diagonal) + misalignment
+
+
 @dataclass(frozen=True)
 class TriadSpec:
     """Errors of one sensor triad, SI units, S2 axes.
@@ -319,11 +330,11 @@ class ImuDraw:
     def gyro_sensor_matrix(self) -> np.ndarray:
         """M_g = I + diag(scale factor) + N: reading = M_g @ true + bias (S2 axes).  Not the error matrix
         diag + N that crmsim.theory's SensorErrors.gyro_matrix holds: this one includes the identity."""
-        return np.eye(3) + np.diag(self.gyro_scale_factor) + self.gyro_misalignment
+        return sensor_matrix(self.gyro_scale_factor, self.gyro_misalignment)
 
     def accel_sensor_matrix(self) -> np.ndarray:
         """M_a = I + diag(scale factor) + N: reading = M_a @ true + bias (S2 axes)."""
-        return np.eye(3) + np.diag(self.accel_scale_factor) + self.accel_misalignment
+        return sensor_matrix(self.accel_scale_factor, self.accel_misalignment)
 
     def columns(self) -> dict:
         """The drawn constants, then the noise levels used, as flat SI columns for the results table, named

@@ -15,7 +15,7 @@ import pandas as pd
 
 from . import earth, metrics
 from .errors import ConfigError, check_range
-from .imu import IDEAL, ImuDraw, ImuSpec, draw_imu
+from .imu import IDEAL, ImuDraw, ImuSpec, draw_imu, sensor_matrix
 from .kernels import ins as kins
 from .kernels import lanes as klanes
 from .kernels import records as krec
@@ -339,13 +339,19 @@ def navigate_draws(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz: 
     check_update_angle(truth)
     D = len(draws)
     h = truth.h
-    Mg = np.stack([d.gyro_sensor_matrix() for d in draws])
-    Ma = np.stack([d.accel_sensor_matrix() for d in draws])
+    # per-draw inputs stacked at once: a study passes every draw of a setting here, once per setting
+    Mg = sensor_matrix(np.stack([d.gyro_scale_factor for d in draws]), np.stack([d.gyro_misalignment for d in draws]))
+    Ma = sensor_matrix(np.stack([d.accel_scale_factor for d in draws]),
+                       np.stack([d.accel_misalignment for d in draws]))
     bg = np.stack([d.gyro_bias for d in draws])
     ba = np.stack([d.accel_bias for d in draws])
     ep = np.stack([error_params(d, h) for d in draws])
     rng = np.stack([d.noise_seed.copy() for d in draws])
-    enc_rng = np.stack([encoder_seed(d) for d in draws])
+    enc = encoder_model(truth.scheme)
+    # a draw's encoder stream (a SeedSequence each, most of this set-up's time) is read only where the
+    # encoders are noisy (the kernel's enc_noise); elsewhere the kernel copies the words and never uses them
+    enc_rng = (np.stack([encoder_seed(d) for d in draws]) if enc[2] > 0.0 or enc[3] > 0.0
+               else np.zeros((D, len(draws[0].noise_seed)), dtype=np.uint64))
     ts_mask = np.zeros(D, bool) if ts_mask is None or timeseries_rate_hz is None else np.asarray(ts_mask, bool)
     ts_every = 0
     n_ts_max = 1
@@ -364,7 +370,7 @@ def navigate_draws(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz: 
         krec.TruthArrays(truth.dth, truth.dv, truth.att, truth.vel, truth.pos, truth.enc,
                          truth.enc if enc_nav is None else enc_nav),
         krec.DrawInputs(Mg, bg, Ma, ba, ep, rng, enc_rng),
-        krec.NavSettings(h, earth.model_flag(truth.earth), encoder_model(truth.scheme), float(divergence_bound_m),
+        krec.NavSettings(h, earth.model_flag(truth.earth), enc, float(divergence_bound_m),
                          error_every(truth.rate_hz, error_rate_hz), ts_every),
         krec.NavOutputs(ts_slot, out.ts_t, out.ts_e, out.stats, out.status, out.t_stop, out.n_ts), tiles)
     return out
