@@ -625,7 +625,8 @@ def navigate_tile(truth, draws, settings, out, ET, lane_draw):
         # --- noise of this epoch, in each stream's order: per sample white 6, then Gauss-Markov 6
         # (constant rows at every call: a runtime row would hide from the compiler that the
         # normals' rows never overlap the generator state, and the loop would stay scalar)
-        draw_epoch_normals(U, has_white, has_gm, two)
+        if has_white or has_gm:      # a noise-free tile skips the call (about 1 ns per run-sample)
+            draw_epoch_normals(U, has_white, has_gm, two)
         # ideal increments of the epoch, shared by all lanes
         d1x, d1y, d1z = dth[k, 0], dth[k, 1], dth[k, 2]
         u1x, u1y, u1z = dv[k, 0], dv[k, 1], dv[k, 2]
