@@ -7,15 +7,26 @@ import platform
 
 
 def cpu_model() -> str:
-    """The processor's model name (/proc/cpuinfo; platform.processor() elsewhere)."""
+    """The processor's model name with its family and model numbers (/proc/cpuinfo; platform.processor()
+    elsewhere). Virtual machines often report only a generic name ("AMD EPYC"), under which two CPU
+    generations of different speed hide; family and model tell them apart (AMD family 23 is Zen and Zen 2,
+    25 is Zen 3 and Zen 4)."""
+    fields = {}
     try:
         with open("/proc/cpuinfo") as fh:
             for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
+                key, _, value = line.partition(":")
+                key = key.strip()
+                if key in ("model name", "cpu family", "model") and key not in fields:
+                    fields[key] = value.strip()
+                if not line.strip() and fields:     # the first processor's block is enough
+                    break
     except OSError:
         pass
-    return platform.processor() or "unknown CPU"
+    name = fields.get("model name") or platform.processor() or "unknown CPU"
+    if "cpu family" in fields and "model" in fields:
+        name += f" (family {fields['cpu family']}, model {fields['model']})"
+    return name
 
 
 def simd() -> str:
