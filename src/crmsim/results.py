@@ -224,8 +224,7 @@ class _DecodedFiles:
         if i not in self.kept:
             table = pq.read_table(self.files[i], schema=RUNS_SCHEMA)
             # plain strings: the files' dictionaries differ; a row group's is built afresh, as to_table does
-            self.kept[i] = pa.Table.from_arrays([c.cast(pa.string()) if pa.types.is_dictionary(c.type) else c
-                                                 for c in table.columns], names=table.column_names).combine_chunks()
+            self.kept[i] = _plain_text(table, table.column_names).combine_chunks()
             self.size[i] = self.kept[i].nbytes
             others = sorted((j for j in self.kept if j != i), key=lambda j: self._next_use(j, group, i))
             while others and sum(self.size.values()) > self.cache_bytes:
@@ -342,14 +341,18 @@ def load(path) -> pd.DataFrame:
     return df
 
 
+def _plain_text(table: pa.Table, names) -> pa.Table:
+    """The columns ``names`` of ``table``, dictionary-encoded ones as plain strings (their text, not codes)."""
+    cols = [table.column(c) for c in names]
+    return pa.Table.from_arrays([c.cast(pa.string()) if pa.types.is_dictionary(c.type) else c for c in cols],
+                                names=list(names))
+
+
 def canonical_order(keys: pa.Table) -> np.ndarray:
     """Positions of the rows of ``keys`` (a table holding SORT_KEYS) in the canonical order of a consolidated
     file: SORT_KEYS ascending, text in code-point order (dictionary columns by their text, not their codes),
     missing values last, ties in their order in ``keys`` (Arrow's sort is stable)."""
-    cols = [keys.column(c) for c in SORT_KEYS]
-    cols = [c.cast(pa.string()) if pa.types.is_dictionary(c.type) else c for c in cols]
-    table = pa.Table.from_arrays(cols, names=SORT_KEYS)
-    return pc.sort_indices(table, sort_keys=[(c, "ascending") for c in SORT_KEYS]).to_numpy().astype(np.int64)
+    return pc.sort_indices(_plain_text(keys, SORT_KEYS), sort_keys=[(c, "ascending") for c in SORT_KEYS]).to_numpy().astype(np.int64)
 
 
 def sort_runs(df: pd.DataFrame) -> pd.DataFrame:

@@ -351,7 +351,7 @@ def navigate_draws(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz: 
     # a draw's encoder stream (a SeedSequence each, most of this set-up's time) is read only where the
     # encoders are noisy (the kernel's enc_noise); elsewhere the kernel copies the words and never uses them
     enc_rng = (np.stack([encoder_seed(d) for d in draws]) if enc[2] > 0.0 or enc[3] > 0.0
-               else np.zeros((D, len(draws[0].noise_seed)), dtype=np.uint64))
+               else np.zeros((D, klanes.STATE_WORDS), dtype=np.uint64))
     ts_mask = np.zeros(D, bool) if ts_mask is None or timeseries_rate_hz is None else np.asarray(ts_mask, bool)
     ts_every = 0
     n_ts_max = 1
