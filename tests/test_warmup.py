@@ -28,3 +28,73 @@ def test_a_failing_group_process_is_an_error(monkeypatch):
     monkeypatch.setattr(warmup, "GROUPS", {"lanes": lambda: 0.0, "no_such_group": lambda: 0.0})
     with pytest.raises(RuntimeError, match="no_such_group"):
         warmup.compile_all(processes=2)
+
+
+CACHED_MODULE = '''
+from crmsim._jit import njit
+
+
+@njit
+def twice(x):
+    return 2 * x
+'''
+
+PROBE = '''
+import sys
+sys.path.insert(0, sys.argv[1])
+from cachedmod import twice
+from crmsim._jit import in_cache
+before = in_cache(twice, (1.0,))
+twice(1.0)
+hits = sum(twice.stats.cache_hits.values()) if hasattr(twice, "stats") else -1
+print(before, in_cache(twice, (1.0,)), in_cache(twice, (1,)), hits)
+'''
+
+
+def _probe(tmp_path, **env):
+    import os
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-c", PROBE, str(tmp_path)], capture_output=True, text=True,
+                       env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), **env))
+    assert r.returncode == 0, r.stderr[-2000:]
+    return r.stdout.split()
+
+
+def test_in_cache_reads_numbas_own_index(tmp_path):
+    (tmp_path / "cachedmod.py").write_text(CACHED_MODULE)
+    # a fresh cache: not there until compiled, then there for that signature only
+    assert _probe(tmp_path) == ["False", "True", "False", "0"]
+    # a new process finds it before loading it, and loads it rather than compiling
+    assert _probe(tmp_path) == ["True", "True", "False", "1"]
+    # without numba's compiler there is nothing to look for
+    assert _probe(tmp_path, NUMBA_DISABLE_JIT="1")[:3] == ["True", "True", "True"]
+
+
+def test_a_cold_lane_kernel_is_compiled_by_another_process_first(monkeypatch):
+    calls = []
+
+    class Done:
+        def communicate(self):
+            calls.append("compiled elsewhere")
+            return "0.0", None
+
+    monkeypatch.setattr(warmup, "_group_process", lambda name: calls.append(name) or Done())
+    monkeypatch.setattr("crmsim._jit.in_cache", lambda dispatcher, args: False)
+    kernel = lambda *args: calls.append(("kernel", args)) or "ran"         # noqa: E731
+    assert warmup.run_lanes_from_cache(kernel, 1, 2) == "ran"
+    assert calls == ["lanes", "compiled elsewhere", ("kernel", (1, 2))]
+    calls.clear()
+    monkeypatch.setattr(warmup, "_compiling_lanes", True)                  # compile_lanes: compile here
+    assert warmup.run_lanes_from_cache(kernel, 3) == "ran" and calls == [("kernel", (3,))]
+
+
+def test_a_navigating_process_runs_the_lane_kernel_loaded_from_the_cache():
+    from crmsim import imu
+    from crmsim.kernels import lanes as klanes
+
+    run.simulate(trajectory.load_trajectory("stationary"), platform.make_scheme("crm", 60, k=2),
+                 imu.load_imu_spec("paper_table1"), duration=0.05)
+    stats = klanes.navigate_tiles.stats
+    assert sum(stats.cache_hits.values()) >= 1 and sum(stats.cache_misses.values()) == 0

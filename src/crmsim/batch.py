@@ -27,6 +27,7 @@ from .platform import Scheme, make_scheme
 from .plan import SETTING_COLUMNS, sort_plan
 from .run import DEFAULT_DIVERGENCE_M, DEFAULT_ERROR_RATE_HZ, STATUS_NAMES, build_truth, navigate_draws
 from .trajectory import load_trajectory
+from .warmup import start_lanes_compile
 
 DEFAULT_TIMESERIES_RATE_HZ = 10.0
 
@@ -97,6 +98,7 @@ def run(table: pd.DataFrame, options: BatchOptions, progress=None):
 
     if options.threads:
         numba.set_num_threads(int(options.threads))
+    start_lanes_compile()                 # on a cold cache, alongside the truths' compile
     table = sort_plan(table.drop(columns=[c for c in ("chunk",) if c in table.columns]))
     specs = {m: _spec_for(options.imu_models, m) for m in table.imu_model.unique()}
     out_frames = []

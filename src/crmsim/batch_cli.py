@@ -79,14 +79,16 @@ def max_threads() -> int:
 def run(args) -> int:
     from tqdm import tqdm
 
-    from . import batch, config, preflight, sequential
+    from . import batch, config, preflight, sequential, warmup
     from .fileio import make_folder
     from .results import chunk_path, consolidate
 
     if args.threads is not None:
         check_int("threads", args.threads, 1, max_threads())
     # every check before the first file is written: an invalid config never touches --out
-    cfg, plans = preflight.study_plans(config.load_config(args.config), args.study)
+    loaded = config.load_config(args.config)
+    warmup.start_lanes_compile()          # on a cold cache, while planning compiles the truth kernels
+    cfg, plans = preflight.study_plans(loaded, args.study)
     out = Path(args.out)
     make_folder(out, "out")
     # studies of fixed size: every chunk at once; sequential studies: round after round (run_rounds)

@@ -97,7 +97,7 @@ def _add_simulate(sub):
 
 def _cmd_simulate(args) -> int:
     from . import imu as imu_mod
-    from . import platform, run
+    from . import platform, run, warmup
     from .progress import stages
 
     for name in ("save_timeseries", "save_imu"):
@@ -122,6 +122,7 @@ def _cmd_simulate(args) -> int:
     for w in caught:
         print(f"crmsim: warning: {w.message}", file=sys.stderr)
     with stages(["truth", "navigation", "output"], enabled=expected > 2e6) as bar:
+        warmup.start_lanes_compile()      # on a cold cache, alongside the truth's compile
         truth = run.build_truth(tr, sch, rate, args.duration, args.earth)
         bar.advance()
         d = imu_mod.draw_imu(spec, args.seed, args.draw)

@@ -22,6 +22,7 @@ from .kernels import records as krec
 from .kernels import truth as ktruth
 from .platform import Scheme
 from .trajectory import Trajectory
+from .warmup import run_lanes_from_cache, start_lanes_compile
 
 DEFAULT_RATE_HZ = 1000.0
 DEFAULT_DIVERGENCE_M = 1.0e6
@@ -336,6 +337,16 @@ def navigate_draws(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz: 
     is this function with one draw.  ts_mask[d] selects the draws whose error
     time series is recorded at ``timeseries_rate_hz``.
     """
+    args, out = lane_kernel_args(truth, draws, ts_mask, timeseries_rate_hz, divergence_bound_m, error_rate_hz,
+                                 enc_nav)
+    run_lanes_from_cache(klanes.navigate_tiles, *args)
+    return out
+
+
+def lane_kernel_args(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz: float | None = None,
+                     divergence_bound_m: float = DEFAULT_DIVERGENCE_M, error_rate_hz: float = DEFAULT_ERROR_RATE_HZ,
+                     enc_nav: np.ndarray | None = None) -> tuple[tuple, LaneResults]:
+    """The arguments of ``kernels.lanes.navigate_tiles`` for ``navigate_draws``, and the results they fill."""
     check_update_angle(truth)
     D = len(draws)
     h = truth.h
@@ -366,14 +377,13 @@ def navigate_draws(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz: 
                       n_ts=np.zeros(D, dtype=np.int64), ts_slot=ts_slot, ts_t=np.zeros((n_slots, n_ts_max)),
                       ts_e=np.zeros((n_slots, n_ts_max, kins.NQ)))
     tiles = lane_tiles([_noise_signature(e) for e in ep])
-    klanes.navigate_tiles(
-        krec.TruthArrays(truth.dth, truth.dv, truth.att, truth.vel, truth.pos, truth.enc,
-                         truth.enc if enc_nav is None else enc_nav),
-        krec.DrawInputs(Mg, bg, Ma, ba, ep, rng, enc_rng),
-        krec.NavSettings(h, earth.model_flag(truth.earth), enc, float(divergence_bound_m),
-                         error_every(truth.rate_hz, error_rate_hz), ts_every),
-        krec.NavOutputs(ts_slot, out.ts_t, out.ts_e, out.stats, out.status, out.t_stop, out.n_ts), tiles)
-    return out
+    args = (krec.TruthArrays(truth.dth, truth.dv, truth.att, truth.vel, truth.pos, truth.enc,
+                             truth.enc if enc_nav is None else enc_nav),
+            krec.DrawInputs(Mg, bg, Ma, ba, ep, rng, enc_rng),
+            krec.NavSettings(h, earth.model_flag(truth.earth), enc, float(divergence_bound_m),
+                             error_every(truth.rate_hz, error_rate_hz), ts_every),
+            krec.NavOutputs(ts_slot, out.ts_t, out.ts_e, out.stats, out.status, out.t_stop, out.n_ts), tiles)
+    return args, out
 
 
 def navigate_draw(truth: Truth, draw: ImuDraw, timeseries_rate_hz: float | None = None,
@@ -413,6 +423,7 @@ def simulate(trajectory: Trajectory, scheme: Scheme, imu: ImuSpec = IDEAL, draw:
              rate_hz: float = DEFAULT_RATE_HZ, duration: float | None = None, earth_model: str = "full",
              timeseries_rate_hz: float | None = None, divergence_bound_m: float = DEFAULT_DIVERGENCE_M) -> RunResult:
     """Simulate one run end to end (truth + IMU + navigation + errors + statistics)."""
+    start_lanes_compile()
     truth = build_truth(trajectory, scheme, rate_hz, duration, earth_model)
     d = draw_imu(imu, study_seed, draw)
     res = navigate_draw(truth, d, timeseries_rate_hz, divergence_bound_m)

@@ -9,12 +9,19 @@ processes inherit), where every later process loads it.
 
 The lane kernel is compiled on a synthetic truth (arrays of the types and
 layouts ``run.build_truth`` makes), so it needs no truth kernel.
+
+A process that navigates loads the lane kernel from the cache and leaves its
+compilation to a fresh process (``run_lanes_from_cache``): where the lane kernel
+was compiled, it runs its noise generator about four times slower than where
+it was loaded (docs/performance.md, section 4).
 """
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -42,13 +49,74 @@ def _synthetic_truth(n: int = 20):
 
 
 def compile_lanes() -> float:
-    """Compile the lane navigation kernel (batch and single runs); seconds taken."""
+    """Compile the lane navigation kernel (batch and single runs) in this process; seconds taken."""
     from . import imu, run
 
+    global _compiling_lanes
     t0 = time.perf_counter()
     spec = imu.load_imu_spec("paper_table1")
-    run.navigate_draws(_synthetic_truth(), [imu.draw_imu(spec, 0, d) for d in range(2)])
+    _compiling_lanes = True
+    try:
+        run.navigate_draws(_synthetic_truth(), [imu.draw_imu(spec, 0, d) for d in range(2)])
+    finally:
+        _compiling_lanes = False
     return time.perf_counter() - t0
+
+
+_compiling_lanes = False        # compile_lanes is running: the lane kernel compiles here
+_lanes_process = None           # the process compiling the lane kernel for this one (start_lanes_compile)
+_lanes_checked = False          # start_lanes_compile has looked at the cache once in this process
+
+
+def start_lanes_compile() -> bool:
+    """Where numba's cache lacks the lane kernel, start compiling it in a fresh process now, so that it
+    compiles while this process builds its truths (the truth kernels compile here, side by side with
+    it); ``run_lanes_from_cache`` waits for it.  For entry points that will navigate (a batch, a single
+    run); True if a process was started."""
+    global _lanes_process, _lanes_checked
+    from . import imu, run
+    from ._jit import in_cache
+    from .kernels import lanes as klanes
+
+    if _compiling_lanes or _lanes_checked:
+        return False
+    _lanes_checked = True
+    spec = imu.load_imu_spec("paper_table1")
+    args, _ = run.lane_kernel_args(_synthetic_truth(), [imu.draw_imu(spec, 0, d) for d in range(2)])
+    if in_cache(klanes.navigate_tiles, args):
+        return False
+    _lanes_process = _group_process("lanes")
+    return True
+
+
+def run_lanes_from_cache(kernel, *args):
+    """``kernel(*args)`` for the lane navigation kernel, with machine code loaded from numba's cache.
+
+    Where the cache lacks it, a fresh process compiles it first (``python -m crmsim.warmup lanes``), or
+    the one ``start_lanes_compile`` started.  In the process that compiles it, the kernel draws its normals
+    through the scalar code of the generator's out-of-line functions, not the vectorised copy its cached
+    machine code holds (docs/performance.md, section 4): on a 2-core AVX2 machine six normals per
+    run-sample took 91 instead of 24 ns.  If that process fails or the cache cannot be written, the
+    kernel compiles here (a failure then shows its own error)."""
+    global _lanes_process
+    from ._jit import in_cache
+
+    if _lanes_process is not None:
+        _lanes_process.communicate()
+        _lanes_process = None
+    if not _compiling_lanes and not in_cache(kernel, args):
+        _group_process("lanes").communicate()
+    return kernel(*args)
+
+
+def _group_process(name: str) -> subprocess.Popen:
+    """``python -m crmsim.warmup NAME`` in a fresh interpreter that imports this very package (its folder
+    first on PYTHONPATH) and shares this process's numba cache (the environment is inherited)."""
+    env = dict(os.environ)
+    here = str(Path(__file__).resolve().parents[1])
+    env["PYTHONPATH"] = os.pathsep.join([here] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    return subprocess.Popen([sys.executable, "-m", "crmsim.warmup", name], stdout=subprocess.PIPE, text=True,
+                            env=env)
 
 
 GROUPS = {"lanes": compile_lanes, "truth": compile_truth}   # longest first
@@ -57,25 +125,27 @@ GROUPS = {"lanes": compile_lanes, "truth": compile_truth}   # longest first
 def compile_all(processes: int = 2) -> dict:
     """Compile (or load from the cache) every kernel group; name -> seconds, as each process measured it.
 
-    processes: how many groups compile at once (1: one after the other, in this process).  The others run
-    as fresh interpreters (``python -m crmsim.warmup GROUP``), not multiprocessing children: a spawned
-    child re-runs the parent's main script, which in a Snakemake job is the job itself."""
+    processes: how many groups compile at once.  1: one after the other, in this process.  More: every
+    group in a fresh interpreter of its own (``python -m crmsim.warmup GROUP``), up to ``processes`` at
+    a time, so that this process holds no kernel it compiled itself (see ``run_lanes_from_cache``).
+    Interpreters, not multiprocessing children: a spawned child re-runs the parent's main script, which
+    in a Snakemake job is the job itself."""
     if processes <= 1:
         return {name: f() for name, f in GROUPS.items()}
     names = list(GROUPS)
-    here, others = names[0], names[1:]
-    procs = {name: subprocess.Popen([sys.executable, "-m", "crmsim.warmup", name], stdout=subprocess.PIPE,
-                                    text=True) for name in others[: processes - 1]}
-    took = {here: GROUPS[here]()}
-    for name in others[processes - 1:]:
-        took[name] = GROUPS[name]()
-    for name, p in procs.items():
-        out, _ = p.communicate()
-        if p.returncode != 0:
-            raise RuntimeError(f"compiling the {name} kernels failed (exit status {p.returncode})")
-        took[name] = float(out.split()[-1])
+    took = {}
+    for first in range(0, len(names), processes):
+        procs = {name: _group_process(name) for name in names[first:first + processes]}
+        for name, p in procs.items():
+            out, _ = p.communicate()
+            if p.returncode != 0:
+                raise RuntimeError(f"compiling the {name} kernels failed (exit status {p.returncode})")
+            took[name] = float(out.split()[-1])
     return took
 
 
 if __name__ == "__main__":
-    print(f"{GROUPS[sys.argv[1]]():.3f}")
+    # through the package's module, not this __main__ copy of it: run_lanes_from_cache reads that module's flag
+    from crmsim import warmup
+
+    print(f"{warmup.GROUPS[sys.argv[1]]():.3f}")
