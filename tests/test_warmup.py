@@ -98,3 +98,23 @@ def test_a_navigating_process_runs_the_lane_kernel_loaded_from_the_cache():
                  imu.load_imu_spec("paper_table1"), duration=0.05)
     stats = klanes.navigate_tiles.stats
     assert sum(stats.cache_hits.values()) >= 1 and sum(stats.cache_misses.values()) == 0
+
+
+def test_every_kernel_caches_in_a_folder_named_after_all_kernel_sources(tmp_path, monkeypatch):
+    import shutil
+
+    from crmsim import _jit
+    from crmsim.kernels import ins, lanes, rng, truth
+
+    for kernel in (lanes.navigate_tiles, truth.generate_truth, ins.navigate, rng.fill_normals):
+        assert kernel._cache.cache_path.startswith(_jit.KERNEL_CACHE_DIR + "/"), kernel
+    # a change in any kernel source, not only in the file of the function cached, names another folder
+    copy = tmp_path / "crmsim"
+    shutil.copytree(_jit._PACKAGE / "kernels", copy / "kernels")
+    shutil.copy(_jit._PACKAGE / "_jit.py", copy / "_jit.py")
+    monkeypatch.setattr(_jit, "_PACKAGE", copy)
+    before = _jit._kernel_sources_digest()
+    assert before in _jit.KERNEL_CACHE_DIR
+    with open(copy / "kernels" / "rng.py", "a") as f:
+        f.write("# one more line\n")
+    assert _jit._kernel_sources_digest() != before

@@ -9,20 +9,59 @@ only ``SAFE_FASTMATH``.
 """
 from __future__ import annotations
 
+import contextlib
+import hashlib
+from pathlib import Path
+
 import numba
 
 SAFE_FASTMATH = frozenset({"nsz", "arcp", "contract", "afn", "reassoc"})
 
 _DEFAULTS = dict(cache=True, nogil=True, fastmath=False, error_model="numpy")
+_PACKAGE = Path(__file__).resolve().parent
+
+
+def _kernel_sources_digest() -> str:
+    """A digest of every source the kernels are compiled from: this file and kernels/*.py."""
+    h = hashlib.sha256()
+    for p in [_PACKAGE / "_jit.py", *sorted((_PACKAGE / "kernels").glob("*.py"))]:
+        h.update(p.name.encode() + b"\0" + p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+# numba keys a cached function on its own source file only: a kernel whose callee in another file changed
+# (the noise generator in rng.py, called by the lane kernel in lanes.py) would be loaded as compiled
+# before the change. So the kernels cache in a folder named after a digest of all their sources, inside
+# NUMBA_CACHE_DIR where it is set, else in the package's __pycache__ (where that cannot be written, numba
+# falls back to its own locations); any change of a kernel source then compiles every kernel again.
+KERNEL_CACHE_DIR = str(Path(numba.config.CACHE_DIR or _PACKAGE / "__pycache__")
+                       / f"crmsim-kernels-{_kernel_sources_digest()}")
+
+
+@contextlib.contextmanager
+def _kernel_cache():
+    """numba's cache folder while a kernel is decorated: its cache locator is chosen then, once."""
+    saved = numba.config.CACHE_DIR
+    numba.config.CACHE_DIR = KERNEL_CACHE_DIR
+    try:
+        yield
+    finally:
+        numba.config.CACHE_DIR = saved
 
 
 def njit(*args, **kwargs):
-    """``numba.njit`` with crmsim's defaults (see module docstring)."""
+    """``numba.njit`` with crmsim's defaults (see module docstring), cached in ``KERNEL_CACHE_DIR``."""
     opts = dict(_DEFAULTS)
     opts.update(kwargs)
     if args and callable(args[0]) and len(args) == 1 and not kwargs:
-        return numba.njit(**opts)(args[0])
-    return numba.njit(*args, **opts)
+        with _kernel_cache():
+            return numba.njit(**opts)(args[0])
+    decorator = numba.njit(*args, **opts)
+
+    def decorate(func):
+        with _kernel_cache():
+            return decorator(func)
+    return decorate
 
 
 def in_cache(dispatcher, args) -> bool:

@@ -1,6 +1,6 @@
-"""Per-draw noise generator for numba kernels: xoshiro256** words, Box-Muller normals.
+"""Per-draw noise generator for numba kernels: xoshiro256+ words, Box-Muller normals.
 
-Each run owns a 4-word xoshiro256** state, seeded from numpy's SeedSequence
+Each run owns a 4-word xoshiro256+ state, seeded from numpy's SeedSequence
 keyed by (study seed, draw id), so a run's noise depends on nothing but its
 draw: not on the order of execution, the chunking or the thread count.
 
@@ -14,17 +14,28 @@ table, no branch, no rejection), which is what lets the lock-step lanes of
 ``kernels.lanes`` vectorise them:
 
 * ln u1: exponent and mantissa of the exactly converted integer k1 + 1 (a bit
-  cast), ln m = 2 atanh(f / (2 + f)) by its series for m in [sqrt(1/2), sqrt(2)),
-  k ln 2 in two parts; error <= 1.5 ulp (tests: against mpmath);
+  cast), ln m = 2 atanh(f / (2 + f)) by a minimax polynomial for m in
+  [sqrt(1/2), sqrt(2)), k ln 2 in two parts; error <= 1.5 ulp (tests: against mpmath);
 * sin, cos of theta: the top bits of the word are the quadrant and the half
   quadrant, the next 50 bits the angle within it, so there is no range
-  reduction to lose accuracy; Taylor series on [0, pi/4]; error <= 1 ulp.
+  reduction to lose accuracy; minimax polynomials on [0, pi/4] (those of
+  ``kernels.trig``); error <= 1 ulp.
 
 Every multiply-add in them is an explicit fused multiply-add (``fma``), so the
 generator's rounding is fixed by IEEE arithmetic alone: a scalar caller and a
 vectorised one, with or without the compiler's ``contract`` flag, get the same
 bits.  The variates are N(0, 1) to double precision; |z| <= sqrt(2 ln 2^53) =
 8.57 (the mass beyond is 1e-17).
+
+Only the top 53 bits of a word are ever used (the uniforms above, and the
+angle's quadrant, half and 50 fraction bits).  That is the use xoshiro256+ is
+meant for: its one known weakness, low linear complexity, is in its lowest bits.
+
+In crmsim 0.4.2 the generator became cheaper, so its variates differ from
+0.4.1's: xoshiro256+ instead of xoshiro256** (the same state transition, so the
+same period; 6 fewer integer operations per word), and minimax polynomials
+instead of Taylor series (7, 6 and 7 terms instead of 10, 7 and 8; alone they
+leave 98 % of the variates bit-identical and move the others by at most 3 ulp).
 """
 import math
 
@@ -32,8 +43,9 @@ import numpy as np
 
 from .._jit import njit
 from .fp import bits_to_f64, f64_to_bits, fma, small_u64_to_f64
+from .trig import COS_POLY, SIN_POLY
 
-STATE_WORDS = 4     # one xoshiro256** stream
+STATE_WORDS = 4     # one xoshiro256+ stream
 _INV_2_53 = 1.0 / 9007199254740992.0
 
 
@@ -44,8 +56,8 @@ def _rotl(x, k):
 
 @njit(inline="always")
 def xoshiro_step(s0, s1, s2, s3):
-    """One xoshiro256** step on a state held in four scalars: (64 random bits, new s0..s3)."""
-    result = _rotl(s1 * np.uint64(5), 7) * np.uint64(9)
+    """One xoshiro256+ step on a state held in four scalars: (64 random bits, new s0..s3)."""
+    result = s0 + s3
     t = s1 << np.uint64(17)
     s2 ^= s0
     s3 ^= s1
@@ -58,7 +70,7 @@ def xoshiro_step(s0, s1, s2, s3):
 
 @njit(inline="always")
 def next_u64(s, o=0):
-    """Advance the xoshiro256** state s[o:o+4] (uint64) and return 64 random bits."""
+    """Advance the xoshiro256+ state s[o:o+4] (uint64) and return 64 random bits."""
     r, s[o], s[o + 1], s[o + 2], s[o + 3] = xoshiro_step(s[o], s[o + 1], s[o + 2], s[o + 3])
     return r
 
@@ -78,10 +90,12 @@ _EXP_ONE = np.uint64(1023 << 52)       # exponent field of [1, 2)
 _EXP_HALF = np.uint64(1022 << 52)      # exponent field of [1/2, 1)
 _TWO21 = 2097152.0
 _LOW21 = np.uint64((1 << 21) - 1)
-# 2 atanh(s) = 2 s (1 + s^2/3 + s^4/5 + ...): with s^2 <= (3 - 2 sqrt 2)^2 = 0.0294 the first omitted
-# term, s^22/23, is below 3e-19 of the sum
-# (coefficients highest power first, for horner)
-_ATANH = (1.0 / 21, 1.0 / 19, 1.0 / 17, 1.0 / 15, 1.0 / 13, 1.0 / 11, 1.0 / 9, 1.0 / 7, 1.0 / 5, 1.0 / 3)
+# ln m = 2 atanh(s) = 2 s + 2 s z p(z), z = s^2 <= (3 - 2 sqrt 2)^2 = 0.0294: p(z) ~ 1/3 + z/5 + z^2/7 + ...,
+# here fdlibm's minimax polynomial for that range (its Lg1..Lg7, halved: they approximate 2 z p(z)), whose
+# error is below 2^-58 of ln m; highest power first, for horner
+_LOG_POLY = tuple(0.5 * c for c in (1.479819860511658591e-01, 1.531383769920937332e-01, 1.818357216161805012e-01,
+                                    2.222219843214978396e-01, 2.857142874366239149e-01, 3.999999999940941908e-01,
+                                    6.666666666666735130e-01))
 
 
 # horner, neg_log_unit, sincos_turn and normal_pair_from_words are plain njit functions, not numba-inlined:
@@ -114,7 +128,7 @@ def neg_log_unit(w):
     ef = small_u64_to_f64(b >> np.uint64(52)) - (1075.0 if big else 1076.0)
     s = f / (2.0 + f)
     z = s * s
-    p = horner(z, _ATANH)
+    p = horner(z, _LOG_POLY)
     two_s = 2.0 * s
     ln_m = fma(two_s * z, p, two_s)
     return -fma(ef, _LN2_HI, fma(ef, _LN2_LO, ln_m))
@@ -123,11 +137,10 @@ def neg_log_unit(w):
 _PI4_2_50 = (math.pi / 4.0) * 2.0 ** -50
 _F50 = np.uint64((1 << 50) - 1)
 _TWO50 = np.uint64(1 << 50)
-# Taylor coefficients (highest power first) of (sin t / t - 1) / t^2 and (cos t - 1) / t^2 in t^2 on
-# [0, pi/4]: the first omitted terms, t^17/17! and t^18/18!, are below 7e-17 and 3e-18
-_SIN = (-1.0 / 1307674368000, 1.0 / 6227020800, -1.0 / 39916800, 1.0 / 362880, -1.0 / 5040, 1.0 / 120, -1.0 / 6)
-_COS = (1.0 / 20922789888000, -1.0 / 87178291200, 1.0 / 479001600, -1.0 / 3628800, 1.0 / 40320, -1.0 / 720,
-        1.0 / 24, -0.5)
+# (sin t / t - 1) / t^2 and (cos t - 1) / t^2 in t^2 on [0, pi/4], highest power first: the minimax
+# polynomials of kernels.trig (fdlibm's), the second with its constant term -1/2 appended
+_SIN = SIN_POLY
+_COS = COS_POLY + (-0.5,)
 
 
 @njit

@@ -45,6 +45,10 @@ _C3 = 2.48015872894767294178e-05
 _C4 = -2.75573143513906633035e-07
 _C5 = 2.08757232129817482790e-09
 _C6 = -1.13596475577881948265e-11
+# the same two polynomials as constant tuples, highest power first (kernels.rng evaluates them by Horner):
+# (sin r / r - 1) / r^2 and (cos r - 1 + r^2 / 2) / r^4, both in z = r^2, minimax on |r| <= pi/4
+SIN_POLY = (_S6, _S5, _S4, _S3, _S2, _S1)
+COS_POLY = (_C6, _C5, _C4, _C3, _C2, _C1)
 
 _ONE = np.uint64(1)
 _TWO = np.uint64(2)
