@@ -248,7 +248,7 @@ def load_imu_spec(name_or_path) -> ImuSpec:
 _TAG_CONSTANTS = 0
 _TAG_NOISE = 1
 _TAG_ENCODER = 2
-_RNG_WORDS = 4       # kernels.rng.STATE_WORDS (one xoshiro256+ state; not imported: no numba at import)
+_RNG_WORDS = 4       # kernels.rng.STATE_WORDS (one xoshiro256** state; not imported: no numba at import)
 
 
 def draw_seed_sequence(study_seed: int, draw: int, tag: int) -> np.random.SeedSequence:

@@ -43,24 +43,28 @@ def test_state_size_matches_the_seeds():
     assert noise_seed(0, 0).shape == (rng.STATE_WORDS,)
 
 
-def _xoshiro256plus_reference(state, n):
-    """The published xoshiro256+ algorithm on Python integers (mod 2^64), written from its definition."""
+def _xoshiro256starstar_reference(state, n):
+    """The published xoshiro256** algorithm on Python integers (mod 2^64), written from its definition."""
     mask = 2 ** 64 - 1
+
+    def rotl(x, k):
+        return ((x << k) | (x >> (64 - k))) & mask
+
     s0, s1, s2, s3 = (int(x) for x in state)
     out = []
     for _ in range(n):
-        out.append((s0 + s3) & mask)
+        out.append((rotl((s1 * 5) & mask, 7) * 9) & mask)
         t = (s1 << 17) & mask
         s2 ^= s0
         s3 ^= s1
         s1 ^= s2
         s0 ^= s3
         s2 ^= t
-        s3 = ((s3 << 45) | (s3 >> 19)) & mask
+        s3 = rotl(s3, 45)
     return out
 
 
-def test_words_are_xoshiro256plus():
+def test_words_are_xoshiro256starstar():
     @numba.njit
     def words(s, n):
         out = np.empty(n, np.uint64)
@@ -69,7 +73,7 @@ def test_words_are_xoshiro256plus():
         return out
 
     seed = noise_seed(5, 9)
-    assert [int(w) for w in words(seed.copy(), 2000)] == _xoshiro256plus_reference(seed, 2000)
+    assert [int(w) for w in words(seed.copy(), 2000)] == _xoshiro256starstar_reference(seed, 2000)
 
 
 def test_same_seed_same_stream_and_different_seeds_differ():

@@ -84,7 +84,7 @@ R_NERR = R_ACT + 1     # error evaluations so far
 R_STAT = R_NERR + 1
 R_TSTOP = R_STAT + 1
 # uint64 rows (through a uint64 view of the same buffer)
-R_S = R_TSTOP + 1       # xoshiro256+ noise state, STATE_WORDS words
+R_S = R_TSTOP + 1       # xoshiro256** noise state, STATE_WORDS words
 NW = R_S + STATE_WORDS
 
 # shared truth of the i-th evaluation epoch, ET[i, .] (rows in evaluation order, nothing else:
@@ -192,7 +192,7 @@ def load9(W, row, j):
 
 @njit(inline="always")
 def _six_words(s0, s1, s2, s3):
-    """Six xoshiro256+ steps from the state (s0..s3): (w0, ..., w5, s0, s1, s2, s3)."""
+    """Six xoshiro256** steps from the state (s0..s3): (w0, ..., w5, s0, s1, s2, s3)."""
     w0, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
     w1, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
     w2, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)

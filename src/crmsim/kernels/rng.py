@@ -1,6 +1,6 @@
-"""Per-draw noise generator for numba kernels: xoshiro256+ words, Box-Muller normals.
+"""Per-draw noise generator for numba kernels: xoshiro256** words, Box-Muller normals.
 
-Each run owns a 4-word xoshiro256+ state, seeded from numpy's SeedSequence
+Each run owns a 4-word xoshiro256** state, seeded from numpy's SeedSequence
 keyed by (study seed, draw id), so a run's noise depends on nothing but its
 draw: not on the order of execution, the chunking or the thread count.
 
@@ -27,15 +27,9 @@ vectorised one, with or without the compiler's ``contract`` flag, get the same
 bits.  The variates are N(0, 1) to double precision; |z| <= sqrt(2 ln 2^53) =
 8.57 (the mass beyond is 1e-17).
 
-Only the top 53 bits of a word are ever used (the uniforms above, and the
-angle's quadrant, half and 50 fraction bits).  That is the use xoshiro256+ is
-meant for: its one known weakness, low linear complexity, is in its lowest bits.
-
-In crmsim 0.4.2 the generator became cheaper, so its variates differ from
-0.4.1's: xoshiro256+ instead of xoshiro256** (the same state transition, so the
-same period; 6 fewer integer operations per word), and minimax polynomials
-instead of Taylor series (7, 6 and 7 terms instead of 10, 7 and 8; alone they
-leave 98 % of the variates bit-identical and move the others by at most 3 ulp).
+In crmsim 0.4.2 the polynomials became minimax instead of Taylor series (7, 6
+and 7 terms instead of 10, 7 and 8), so the variates differ from 0.4.1's: 98 %
+of them are bit-identical, the others move by at most 3 ulp.
 """
 import math
 
@@ -45,7 +39,7 @@ from .._jit import njit
 from .fp import bits_to_f64, f64_to_bits, fma, small_u64_to_f64
 from .trig import COS_POLY, SIN_POLY
 
-STATE_WORDS = 4     # one xoshiro256+ stream
+STATE_WORDS = 4     # one xoshiro256** stream
 _INV_2_53 = 1.0 / 9007199254740992.0
 
 
@@ -56,8 +50,8 @@ def _rotl(x, k):
 
 @njit(inline="always")
 def xoshiro_step(s0, s1, s2, s3):
-    """One xoshiro256+ step on a state held in four scalars: (64 random bits, new s0..s3)."""
-    result = s0 + s3
+    """One xoshiro256** step on a state held in four scalars: (64 random bits, new s0..s3)."""
+    result = _rotl(s1 * np.uint64(5), 7) * np.uint64(9)
     t = s1 << np.uint64(17)
     s2 ^= s0
     s3 ^= s1
@@ -70,7 +64,7 @@ def xoshiro_step(s0, s1, s2, s3):
 
 @njit(inline="always")
 def next_u64(s, o=0):
-    """Advance the xoshiro256+ state s[o:o+4] (uint64) and return 64 random bits."""
+    """Advance the xoshiro256** state s[o:o+4] (uint64) and return 64 random bits."""
     r, s[o], s[o + 1], s[o + 2], s[o + 3] = xoshiro_step(s[o], s[o + 1], s[o + 2], s[o + 3])
     return r
 
