@@ -85,7 +85,9 @@ def start_lanes_compile() -> bool:
     args, _ = run.lane_kernel_args(_synthetic_truth(), [imu.draw_imu(spec, 0, d) for d in range(2)])
     if in_cache(klanes.navigate_tiles, args):
         return False
-    _lanes_process = _group_process("lanes")
+    # its output is not read: a process that exits before it navigates (an error in its input) leaves the
+    # compile to finish for the next one, and the child must not write to a pipe nobody reads any more
+    _lanes_process = _group_process("lanes", stdout=subprocess.DEVNULL)
     return True
 
 
@@ -109,14 +111,14 @@ def run_lanes_from_cache(kernel, *args):
     return kernel(*args)
 
 
-def _group_process(name: str) -> subprocess.Popen:
+def _group_process(name: str, stdout=subprocess.PIPE) -> subprocess.Popen:
     """``python -m crmsim.warmup NAME`` in a fresh interpreter that imports this very package (its folder
-    first on PYTHONPATH) and shares this process's numba cache (the environment is inherited)."""
+    first on PYTHONPATH) and shares this process's numba cache (the environment is inherited); it prints
+    the seconds it took to ``stdout``."""
     env = dict(os.environ)
     here = str(Path(__file__).resolve().parents[1])
     env["PYTHONPATH"] = os.pathsep.join([here] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
-    return subprocess.Popen([sys.executable, "-m", "crmsim.warmup", name], stdout=subprocess.PIPE, text=True,
-                            env=env)
+    return subprocess.Popen([sys.executable, "-m", "crmsim.warmup", name], stdout=stdout, text=True, env=env)
 
 
 GROUPS = {"lanes": compile_lanes, "truth": compile_truth}   # longest first
