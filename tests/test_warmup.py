@@ -80,14 +80,17 @@ def test_a_cold_lane_kernel_is_compiled_by_another_process_first(monkeypatch):
             calls.append("compiled elsewhere")
             return "0.0", None
 
+    monkeypatch.setattr(warmup, "_lanes_ready", False)                     # restored after the test
     monkeypatch.setattr(warmup, "_group_process", lambda name: calls.append(name) or Done())
     monkeypatch.setattr("crmsim._jit.in_cache", lambda dispatcher, args: False)
     kernel = lambda *args: calls.append(("kernel", args)) or "ran"         # noqa: E731
     assert warmup.run_lanes_from_cache(kernel, 1, 2) == "ran"
     assert calls == ["lanes", "compiled elsewhere", ("kernel", (1, 2))]
     calls.clear()
+    assert warmup.run_lanes_from_cache(kernel, 4) == "ran" and calls == [("kernel", (4,))]   # looked once
+    monkeypatch.setattr(warmup, "_lanes_ready", False)
     monkeypatch.setattr(warmup, "_compiling_lanes", True)                  # compile_lanes: compile here
-    assert warmup.run_lanes_from_cache(kernel, 3) == "ran" and calls == [("kernel", (3,))]
+    assert warmup.run_lanes_from_cache(kernel, 3) == "ran" and calls == [("kernel", (4,)), ("kernel", (3,))]
 
 
 def test_a_navigating_process_runs_the_lane_kernel_loaded_from_the_cache():

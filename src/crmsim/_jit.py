@@ -66,7 +66,7 @@ def njit(*args, **kwargs):
 
 def in_cache(dispatcher, args) -> bool:
     """Whether machine code of the jitted ``dispatcher`` for the types of ``args`` is loaded in this process
-    or stored in numba's cache (``NUMBA_CACHE_DIR``), without loading or compiling anything.
+    or stored in numba's cache (``KERNEL_CACHE_DIR``), without loading or compiling anything.
 
     True where there is nothing to find: a function that does not cache, or no dispatcher at all
     (``NUMBA_DISABLE_JIT``).  Reads numba's index the way its dispatcher does before it compiles (the same

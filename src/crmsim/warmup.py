@@ -48,16 +48,23 @@ def _synthetic_truth(n: int = 20):
                      enc=np.zeros((n + 1, 2)), dth=np.zeros((n, 3)), dv=np.zeros((n, 3)))
 
 
+def _synthetic_draws():
+    """Two draws of the paper's Table 1 IMU: the draw inputs the lane kernel is compiled for."""
+    from . import imu
+
+    spec = imu.load_imu_spec("paper_table1")
+    return [imu.draw_imu(spec, 0, d) for d in range(2)]
+
+
 def compile_lanes() -> float:
     """Compile the lane navigation kernel (batch and single runs) in this process; seconds taken."""
-    from . import imu, run
+    from . import run
 
     global _compiling_lanes
     t0 = time.perf_counter()
-    spec = imu.load_imu_spec("paper_table1")
     _compiling_lanes = True
     try:
-        run.navigate_draws(_synthetic_truth(), [imu.draw_imu(spec, 0, d) for d in range(2)])
+        run.navigate_draws(_synthetic_truth(), _synthetic_draws())
     finally:
         _compiling_lanes = False
     return time.perf_counter() - t0
@@ -66,6 +73,7 @@ def compile_lanes() -> float:
 _compiling_lanes = False        # compile_lanes is running: the lane kernel compiles here
 _lanes_process = None           # the process compiling the lane kernel for this one (start_lanes_compile)
 _lanes_checked = False          # start_lanes_compile has looked at the cache once in this process
+_lanes_ready = False            # run_lanes_from_cache has made sure of the cached kernel in this process
 
 
 def start_lanes_compile() -> bool:
@@ -74,15 +82,14 @@ def start_lanes_compile() -> bool:
     it); ``run_lanes_from_cache`` waits for it.  For entry points that will navigate (a batch, a single
     run); True if a process was started."""
     global _lanes_process, _lanes_checked
-    from . import imu, run
+    from . import run
     from ._jit import in_cache
     from .kernels import lanes as klanes
 
     if _compiling_lanes or _lanes_checked:
         return False
     _lanes_checked = True
-    spec = imu.load_imu_spec("paper_table1")
-    args, _ = run.lane_kernel_args(_synthetic_truth(), [imu.draw_imu(spec, 0, d) for d in range(2)])
+    args, _ = run.lane_kernel_args(_synthetic_truth(), _synthetic_draws())
     if in_cache(klanes.navigate_tiles, args):
         return False
     # its output is not read: a process that exits before it navigates (an error in its input) leaves the
@@ -100,14 +107,18 @@ def run_lanes_from_cache(kernel, *args):
     machine code holds (docs/performance.md, section 4): on a 2-core AVX2 machine six normals per
     run-sample took 91 instead of 24 ns.  If that process fails or the cache cannot be written, the
     kernel compiles here (a failure then shows its own error)."""
-    global _lanes_process
+    global _lanes_process, _lanes_ready
     from ._jit import in_cache
 
-    if _lanes_process is not None:
-        _lanes_process.communicate()
-        _lanes_process = None
-    if not _compiling_lanes and not in_cache(kernel, args):
-        _group_process("lanes").communicate()
+    if not _lanes_ready:
+        # once per process: the look at numba's index costs about 0.4 ms, and every call has the types
+        # of the first (those of _synthetic_truth, tests/test_warmup.py)
+        if _lanes_process is not None:
+            _lanes_process.communicate()
+            _lanes_process = None
+        if not _compiling_lanes and not in_cache(kernel, args):
+            _group_process("lanes").communicate()
+        _lanes_ready = not _compiling_lanes
     return kernel(*args)
 
 
