@@ -207,6 +207,36 @@ def test_ballistic_flight_is_shared_across_schemes_and_never_aliased():
     assert np.array_equal(b.vel, vel[: b.n + 1]) and np.array_equal(b.pos, pos[: b.n + 1])
 
 
+@pytest.mark.parametrize("name,duration", [("stationary", 2.0), ("yaw_manoeuvre", 3.0), ("accel_decel", 3.0),
+                                           ("ballistic", 2.0)])
+def test_a_truth_built_on_a_kept_track_equals_a_fresh_build(name, duration):
+    """The settings of one trajectory share its track (run._tracks): a truth built on the track another
+    scheme left is, bit for bit, the truth built with nothing kept; a scheme whose switches cut the
+    samples into other pieces does not take it; and a caller writing on its truth reaches no other."""
+    traj = trajectory.load_trajectory(name)
+    ripple = {"A": {"ripple_dps": 0.5, "ripple_hz": 7.0}, "B": {}}
+    first = platform.make_scheme("crm", 60, k=2)
+    second = platform.make_scheme("crm", 20, k=-2, motor=ripple)
+    seg = {"duration_s": 0.2505, "rate_a_dps": 60.0, "rate_b_dps": 120.0}     # switches inside samples
+    reversing = platform.make_scheme("custom", custom=[seg, dict(seg, rate_a_dps=-60.0, rate_b_dps=-120.0)])
+    fresh = {}
+    for sch in (second, reversing):
+        run._tracks.clear()
+        fresh[sch.kind] = run.build_truth(traj, sch, duration=duration)
+    run._tracks.clear()
+    a = run.build_truth(traj, first, duration=duration)
+    for arr in (a.att, a.vel, a.pos):
+        arr[:] = np.nan
+    hits = run._tracks.hits
+    b = run.build_truth(traj, second, duration=duration)
+    assert run._tracks.hits == hits + 1
+    c = run.build_truth(traj, reversing, duration=duration)
+    assert run._tracks.hits == hits + 1
+    for got, want in ((b, fresh[second.kind]), (c, fresh[reversing.kind])):
+        for field in ("att", "vel", "pos", "enc", "dth", "dv"):
+            assert np.array_equal(getattr(got, field), getattr(want, field)), field
+
+
 def test_too_many_switches_within_one_sample_is_a_config_error(stationary):
     """The truth integrates a sample in at most MAX_PIECES_PER_SAMPLE smooth pieces; more switches than that
     (here a custom program of 2 us segments at 1 kHz) is refused by name, before any work."""

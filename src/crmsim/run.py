@@ -173,6 +173,63 @@ def _ballistic_samples(tr: Trajectory, rate_hz: float, duration, model):
     return n, vel, pos, flight_time
 
 
+class _TrackCache:
+    """The tracks of the last few trajectories built (kernels.truth.generate_truth's ``track``: attitude,
+    velocity, position and the Earth and air terms at the samples), keyed by everything they depend on.
+
+    A chunk's settings are every scheme, rate and K of one trajectory in turn, and its truths differ only
+    in the platform programs: with the track kept, the RK4 position chain (most of a moving trajectory's
+    truth) runs once per trajectory.  Held read-only; thread-safe (a chunk builds truths on threads).
+    """
+
+    def __init__(self, size: int = 2):
+        import collections
+        import threading
+
+        self.size = size
+        self.hits = 0
+        self._items: collections.OrderedDict = collections.OrderedDict()
+        self._lock = threading.Lock()
+
+    @staticmethod
+    def key(motion: krec.Motion, vel0: np.ndarray, h: float, n: int, model: int, decoupled: bool) -> bytes:
+        """Everything a track depends on (vel0: a flight's first velocity, with ``bp`` and ``pos0`` its
+        integration's inputs)."""
+        import hashlib
+
+        digest = hashlib.sha256(repr((int(motion.kind), h, n, model, bool(decoupled))).encode())
+        for a in (motion.seg_t0, motion.seg_v0, motion.seg_a, motion.seg_att0, motion.seg_rate, motion.bnd,
+                  motion.bp, motion.pos0, vel0):
+            digest.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+            digest.update(repr(np.shape(a)).encode())
+        return digest.digest()
+
+    def get(self, key: bytes):
+        with self._lock:
+            item = self._items.get(key)
+            if item is not None:
+                self._items.move_to_end(key)
+                self.hits += 1
+            return item
+
+    def put(self, key: bytes, arrays: tuple) -> None:
+        kept = tuple(np.array(a) for a in arrays)
+        for a in kept:
+            a.setflags(write=False)
+        with self._lock:
+            self._items[key] = kept
+            self._items.move_to_end(key)
+            while len(self._items) > self.size:
+                self._items.popitem(last=False)
+
+    def clear(self) -> None:
+        with self._lock:
+            self._items.clear()
+
+
+_tracks = _TrackCache()
+
+
 def build_truth(trajectory: Trajectory, scheme: Scheme, rate_hz: float = DEFAULT_RATE_HZ,
                 duration: float | None = None, earth_model: str = "full") -> Truth:
     """Generate the truth and the exact IMU increments for one (trajectory, scheme, rate)."""
@@ -208,10 +265,19 @@ def build_truth(trajectory: Trajectory, scheme: Scheme, rate_hz: float = DEFAULT
     if switches.size:
         bnd = np.unique(np.concatenate([bnd, switches]))
     _check_switch_density(bnd, h)
-    ktruth.generate_truth(krec.Motion(kind, seg_t0, v0, acc, att0, rate, bnd, bp, pos0), h, n, model,
-                          krec.PlatformProgram(*prog_a, scheme.motor_a.ripple),
-                          krec.PlatformProgram(*prog_b, scheme.motor_b.ripple), scheme.decoupled,
-                          krec.TruthOut(att, vel, pos, enc, dth, dv))
+    motion = krec.Motion(kind, seg_t0, v0, acc, att0, rate, bnd, bp, pos0)
+    samp = np.zeros((ktruth.N_SAMPLE_ROWS, n + 1))
+    rows = ktruth.TRACK_ROWS if kind == ktruth.KIND_SEGMENTS else ktruth.N_SAMPLE_ROWS
+    track_key = _TrackCache.key(motion, vel[:1], h, n, model, scheme.decoupled)
+    track = _tracks.get(track_key)
+    if track is not None:
+        for dst, src in zip((att, vel, pos, samp[:rows]), track):
+            dst[...] = src
+    ktruth.generate_truth(motion, h, n, model, krec.PlatformProgram(*prog_a, scheme.motor_a.ripple),
+                          krec.PlatformProgram(*prog_b, scheme.motor_b.ripple), scheme.decoupled, track is not None,
+                          samp, krec.TruthOut(att, vel, pos, enc, dth, dv))
+    if track is None:
+        _tracks.put(track_key, (att, vel, pos, samp[:rows]))
     return Truth(tr, scheme, rate_hz, earth_model, att, vel, pos, enc, dth, dv, flight_time)
 
 

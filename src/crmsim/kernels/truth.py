@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from .._jit import njit
-from .geo import gravity_sc, position_rates_sc, rates_tuple_sc
+from .geo import EARTH_FULL, EARTH_SIMPLIFIED, gravity_sc, position_rates_sc, rates_tuple_sc
 from .rotation import rot_small as _rot_small, rotate
 from .trig import sincos, sincos_rows, small_sincos_rows
 
@@ -154,9 +154,23 @@ def _advance(t0s, i, last, t):
 def _segment_state(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, i, t):
     """(pitch, roll, yaw, speed) of a segment trajectory at time t in its segment i (rad, m/s): the
     Euler angles and the speed are linear in time within a segment."""
-    tau = t - seg_t0[i]
-    return (seg_att0[i, 0] + seg_rate[i, 0] * tau, seg_att0[i, 1] + seg_rate[i, 1] * tau,
-            seg_att0[i, 2] + seg_rate[i, 2] * tau, seg_v0[i] + seg_a[i] * tau)
+    return _segment_state_sc(_segment_row(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, i), t)
+
+
+@njit(inline="always")
+def _segment_state_sc(sg, t):
+    """_segment_state from the segment's scalars (_segment_row)."""
+    s_t0, s_v0, s_a, th0, ga0, ps0, dth_r, ga_rate, dps_r = sg
+    tau = t - s_t0
+    return th0 + dth_r * tau, ga0 + ga_rate * tau, ps0 + dps_r * tau, s_v0 + s_a * tau
+
+
+@njit(inline="always")
+def _segment_row(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, i):
+    """Segment i of the table as scalars: (start time, speed, acceleration, pitch, roll, yaw at the start,
+    their rates)."""
+    return (seg_t0[i], seg_v0[i], seg_a[i], seg_att0[i, 0], seg_att0[i, 1], seg_att0[i, 2], seg_rate[i, 0],
+            seg_rate[i, 1], seg_rate[i, 2])
 
 
 @njit(inline="always")
@@ -211,6 +225,19 @@ def prog_angle(t0, th0, w0, acc, r_amp, r_omega, r_phase, t):
         ang += r_amp / r_omega * (math.cos(r_phase) - math.cos(r_omega * t + r_phase))
         rate += r_amp * math.sin(r_omega * t + r_phase)
     return ang, rate
+
+
+@njit(inline="always")
+def _program_row(prog_t0, prog_th0, prog_w0, prog_acc, rip, i):
+    """Segment i of a platform program and its motor ripple as scalars (prog_angle's arguments)."""
+    return prog_t0[i], prog_th0[i], prog_w0[i], prog_acc[i], rip[0], rip[1], rip[2]
+
+
+@njit(inline="always")
+def _no_ripple(pr):
+    """A program segment (_program_row) with its ripple amplitude the constant 0.0, so that the
+    compiler drops the ripple's trig from the loop that uses it."""
+    return pr[0], pr[1], pr[2], pr[3], 0.0, pr[5], pr[6]
 
 
 @njit(inline="always")
@@ -333,6 +360,8 @@ _N_PIN = 17
 # rows of the per-sample table: g, w_ie (3), w_en (3), air density, and (ballistic) V and dV/dt (3 each)
 _S_G, _S_IE, _S_EN, _S_RHO, _S_VEL, _S_ACC = 0, 1, 4, 7, 8, 11
 _N_SAMP = 14
+N_SAMPLE_ROWS = _N_SAMP              # rows of generate_truth's samp
+TRACK_ROWS = _S_RHO                 # of which a segment trajectory's track (a flight's: all)
 
 # The block: one flat array of rows of _W columns (a column per piece), so that every row lies a
 # constant distance from every other and the node passes need no run-time aliasing checks to vectorise.
@@ -347,7 +376,10 @@ _POUT = _PK + 2 * _N_SAMP       # weighted rate (3) and specific force (3) at ea
 _EANG = _POUT + 18              # segments, at each piece end: pitch, yaw, roll, speed
 _ESIN = _EANG + 4               # sines and cosines of that pitch and yaw
 _ECOS = _ESIN + 2
-_N_ROWS = _ECOS + 2
+_EPOS = _ECOS + 2               # segments, at each piece end: sin, cos of the latitude, height, V E, V N
+_ESLOW = _EPOS + 5              # and there gravity, w_ie (3), w_en (3) (the _S_G .. _S_EN + 2 order)
+_EENC = _ESLOW + 7              # and the platform angles A and B
+_N_ROWS = _EENC + 2
 
 
 @njit(inline="always")
@@ -358,11 +390,88 @@ def _turn(blk, a, x, c):
 
 
 @njit(inline="always")
+def _slow_terms(sl, cl, hgt, vE, vN, model):
+    """Gravity (m/s^2), w_ie and w_en (rad/s, ENU) from sin, cos of the latitude, the height (m) and
+    the velocity east and north (m/s): the sample table's rows _S_G .. _S_EN + 2 in order."""
+    ie0, ie1, ie2, en0, en1, en2 = rates_tuple_sc(sl, cl, hgt, vE, vN, model)
+    return gravity_sc(sl, hgt, model), ie0, ie1, ie2, en0, en1, en2
+
+
+@njit(inline="always")
 def _put_slow(samp, k, sl, cl, hgt, vE, vN, model):
-    """Gravity and the Earth and transport rates at sample k from sin, cos of its latitude."""
-    samp[_S_G, k] = gravity_sc(sl, hgt, model)
-    (samp[_S_IE, k], samp[_S_IE + 1, k], samp[_S_IE + 2, k], samp[_S_EN, k], samp[_S_EN + 1, k],
-     samp[_S_EN + 2, k]) = rates_tuple_sc(sl, cl, hgt, vE, vN, model)
+    """Gravity and the Earth and transport rates at sample k (_slow_terms)."""
+    (samp[_S_G, k], samp[_S_IE, k], samp[_S_IE + 1, k], samp[_S_IE + 2, k], samp[_S_EN, k], samp[_S_EN + 1, k],
+     samp[_S_EN + 2, k]) = _slow_terms(sl, cl, hgt, vE, vN, model)
+
+
+@njit(inline="always")
+def _put_piece(blk, c, t0, t1, ta, segments, sg, spin, decoupled, gamma0, pa, pb):
+    """Step 1 for one piece [t0, t1] of the sample interval that starts at ta (s), into column c.
+
+    sg: the trajectory segment's scalars (_segment_row; unused for a flight), spin: (roll at 0, roll
+    rate at 0, roll-rate decay) of a flight, pa, pb: the platform programs' segments (_program_row).
+    Scalars only: the loop that calls it for a block in one segment of everything vectorises.
+    """
+    gl_d = math.sqrt(0.6)
+    half = 0.5 * (t1 - t0)
+    mid = 0.5 * (t1 + t0)
+    d = half * gl_d
+    a_t0, a_th0, a_w0, a_acc, ra0, ra1, ra2 = pa
+    b_t0, b_th0, b_w0, b_acc, rb0, rb1, rb2 = pb
+    s_a, dth_r, ga_rate_s, dps_r = sg[2], sg[6], sg[7], sg[8]
+    gamma_0, spin0, spin_decay = spin
+    if segments:
+        th_m, ga_m, ps_m, v_m = _segment_state_sc(sg, mid)
+        ga_rate_m = ga_rate_s
+        blk[(_ANG + _A_TH) * _W + c] = th_m
+        blk[(_ANG + _A_PS) * _W + c] = ps_m
+        blk[(_PIN + _P_DTH) * _W + c] = dth_r
+        blk[(_PIN + _P_DPS) * _W + c] = dps_r
+        blk[(_PIN + _P_V) * _W + c] = v_m
+        blk[(_PIN + _P_A) * _W + c] = s_a
+    else:
+        ga_m = gamma_0 + spin0 * mid - 0.5 * spin_decay * mid * mid
+        ga_rate_m = spin0 - spin_decay * mid
+    al_p, _ = prog_angle(a_t0, a_th0, a_w0, a_acc, ra0, ra1, ra2, mid)
+    be_m, _ = prog_angle(b_t0, b_th0, b_w0, b_acc, rb0, rb1, rb2, mid)
+    blk[(_ANG + _A_GA) * _W + c] = ga_m
+    blk[(_ANG + _A_AL) * _W + c] = al_p - (ga_m - gamma0) if decoupled else al_p
+    blk[(_ANG + _A_BE) * _W + c] = be_m
+    blk[(_PIN + _P_MID) * _W + c] = mid
+    blk[(_PIN + _P_TA) * _W + c] = ta
+    blk[(_PIN + _P_D) * _W + c] = d
+    blk[(_PIN + _P_HALF) * _W + c] = half
+    # node by node with constant offsets (a loop over a tuple's items would keep the caller's loop from
+    # vectorising)
+    _put_piece_node(blk, c, 0, _XQ[0] * d, mid, segments, dth_r, dps_r, ga_rate_m, spin_decay, decoupled, pa, pb)
+    _put_piece_node(blk, c, 1, _XQ[1] * d, mid, segments, dth_r, dps_r, ga_rate_m, spin_decay, decoupled, pa, pb)
+    _put_piece_node(blk, c, 2, _XQ[2] * d, mid, segments, dth_r, dps_r, ga_rate_m, spin_decay, decoupled, pa, pb)
+
+
+@njit(inline="always")
+def _put_piece_node(blk, c, q, delta, mid, segments, dth_r, dps_r, ga_rate_m, spin_decay, decoupled, pa, pb):
+    """_put_piece at node q, delta (s) from the middle time mid: the angle changes and the rates."""
+    a_t0, a_th0, a_w0, a_acc, ra0, ra1, ra2 = pa
+    b_t0, b_th0, b_w0, b_acc, rb0, rb1, rb2 = pb
+    if segments:
+        dgam = ga_rate_m * delta
+        dga_node = ga_rate_m
+        blk[(_ANG + _A_SNODE + 2 * q) * _W + c] = dth_r * delta
+        blk[(_ANG + _A_SNODE + 2 * q + 1) * _W + c] = dps_r * delta
+    else:
+        dgam = ga_rate_m * delta - 0.5 * spin_decay * delta * delta
+        dga_node = ga_rate_m - spin_decay * delta
+    dal, dalpha = prog_step(a_t0, a_w0, a_acc, ra0, ra1, ra2, mid, delta)
+    dbe, dbeta = prog_step(b_t0, b_w0, b_acc, rb0, rb1, rb2, mid, delta)
+    if decoupled:
+        dal -= dgam
+        dalpha -= dga_node
+    blk[(_ANG + _A_NODE + 3 * q) * _W + c] = dgam
+    blk[(_ANG + _A_NODE + 3 * q + 1) * _W + c] = dal
+    blk[(_ANG + _A_NODE + 3 * q + 2) * _W + c] = dbe
+    blk[(_PIN + _P_NODE + 3 * q) * _W + c] = dalpha
+    blk[(_PIN + _P_NODE + 3 * q + 1) * _W + c] = dbeta
+    blk[(_PIN + _P_NODE + 3 * q + 2) * _W + c] = dga_node
 
 
 @njit
@@ -374,79 +483,59 @@ def _piece_inputs(motion, prog_a, prog_b, decoupled, gamma0, h, piece_k, piece_t
     kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos0 = motion
     pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
     pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
-    spin_decay = bp[BP_SPIN_DECAY]
-    ra0, ra1, ra2 = rip_a[0], rip_a[1], rip_a[2]
-    rb0, rb1, rb2 = rip_b[0], rip_b[1], rip_b[2]
-    gl_d = math.sqrt(0.6)
+    segments = kind == KIND_SEGMENTS
+    spin = (bp[BP_GAMMA0], bp[BP_SPIN0], bp[BP_SPIN_DECAY])
     last_seg = seg_t0.shape[0] - 2
+    last_a = pa_t0.shape[0] - 1
+    last_b = pb_t0.shape[0] - 1
+    # The indices at the block's first and last middle times; where they are equal (the middle times
+    # increase), every piece of the block lies in one segment of the trajectory and of each program.
+    mid_first = 0.5 * (piece_t1[p0] + piece_t0[p0])
+    mid_last = 0.5 * (piece_t1[p0 + m - 1] + piece_t0[p0 + m - 1])
+    i_s = _advance(seg_t0, idx[0], last_seg, mid_first) if segments else idx[0]
+    i_a = _advance(pa_t0, idx[1], last_a, mid_first)
+    i_b = _advance(pb_t0, idx[2], last_b, mid_first)
+    uniform = ((not segments or _advance(seg_t0, i_s, last_seg, mid_last) == i_s)
+               and _advance(pa_t0, i_a, last_a, mid_last) == i_a and _advance(pb_t0, i_b, last_b, mid_last) == i_b)
+    if uniform and rip_a[0] == 0.0 and rip_b[0] == 0.0:
+        idx[0], idx[1], idx[2] = i_s, i_a, i_b
+        sg = _segment_row(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, i_s)
+        pa = _no_ripple(_program_row(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, i_a))
+        pb = _no_ripple(_program_row(pb_t0, pb_th0, pb_w0, pb_acc, rip_b, i_b))
+        # views: their indices are known to be >= 0, which the vectoriser needs
+        k_v, t0_v, t1_v = piece_k[p0:p0 + m], piece_t0[p0:p0 + m], piece_t1[p0:p0 + m]
+        if segments:
+            for c in range(m):
+                _put_piece(blk, c, t0_v[c], t1_v[c], k_v[c] * h, True, sg, spin, decoupled, gamma0, pa, pb)
+        else:
+            for c in range(m):
+                _put_piece(blk, c, t0_v[c], t1_v[c], k_v[c] * h, False, sg, spin, decoupled, gamma0, pa, pb)
+        return
     for c in range(m):
         t0 = piece_t0[p0 + c]
         t1 = piece_t1[p0 + c]
-        half = 0.5 * (t1 - t0)
         mid = 0.5 * (t1 + t0)
-        d = half * gl_d
-        idx[1] = _advance(pa_t0, idx[1], pa_t0.shape[0] - 1, mid)
-        idx[2] = _advance(pb_t0, idx[2], pb_t0.shape[0] - 1, mid)
-        ia, ib = idx[1], idx[2]
-        dth_r = 0.0
-        dps_r = 0.0
-        if kind == KIND_SEGMENTS:
+        idx[1] = _advance(pa_t0, idx[1], last_a, mid)
+        idx[2] = _advance(pb_t0, idx[2], last_b, mid)
+        if segments:
             idx[0] = _advance(seg_t0, idx[0], last_seg, mid)
-            i = idx[0]
-            dth_r, ga_rate_m, dps_r = seg_rate[i, 0], seg_rate[i, 1], seg_rate[i, 2]
-            th_m, ga_m, ps_m, v_m = _segment_state(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, i, mid)
-            blk[(_ANG + _A_TH) * _W + c] = th_m
-            blk[(_ANG + _A_PS) * _W + c] = ps_m
-            blk[(_PIN + _P_DTH) * _W + c] = dth_r
-            blk[(_PIN + _P_DPS) * _W + c] = dps_r
-            blk[(_PIN + _P_V) * _W + c] = v_m
-            blk[(_PIN + _P_A) * _W + c] = seg_a[i]
-        else:
-            ga_m = bp[BP_GAMMA0] + bp[BP_SPIN0] * mid - 0.5 * spin_decay * mid * mid
-            ga_rate_m = bp[BP_SPIN0] - spin_decay * mid
-        a_t0, a_th0, a_w0, a_acc = pa_t0[ia], pa_th0[ia], pa_w0[ia], pa_acc[ia]
-        b_t0, b_th0, b_w0, b_acc = pb_t0[ib], pb_th0[ib], pb_w0[ib], pb_acc[ib]
-        al_p, _ = prog_angle(a_t0, a_th0, a_w0, a_acc, ra0, ra1, ra2, mid)
-        be_m, _ = prog_angle(b_t0, b_th0, b_w0, b_acc, rb0, rb1, rb2, mid)
-        blk[(_ANG + _A_GA) * _W + c] = ga_m
-        blk[(_ANG + _A_AL) * _W + c] = al_p - (ga_m - gamma0) if decoupled else al_p
-        blk[(_ANG + _A_BE) * _W + c] = be_m
-        blk[(_PIN + _P_MID) * _W + c] = mid
-        blk[(_PIN + _P_TA) * _W + c] = piece_k[p0 + c] * h
-        blk[(_PIN + _P_D) * _W + c] = d
-        blk[(_PIN + _P_HALF) * _W + c] = half
-        for q in range(3):
-            delta = _XQ[q] * d
-            if kind == KIND_SEGMENTS:
-                dgam = ga_rate_m * delta
-                dga_node = ga_rate_m
-                blk[(_ANG + _A_SNODE + 2 * q) * _W + c] = dth_r * delta
-                blk[(_ANG + _A_SNODE + 2 * q + 1) * _W + c] = dps_r * delta
-            else:
-                dgam = ga_rate_m * delta - 0.5 * spin_decay * delta * delta
-                dga_node = ga_rate_m - spin_decay * delta
-            dal, dalpha = prog_step(a_t0, a_w0, a_acc, ra0, ra1, ra2, mid, delta)
-            dbe, dbeta = prog_step(b_t0, b_w0, b_acc, rb0, rb1, rb2, mid, delta)
-            if decoupled:
-                dal -= dgam
-                dalpha -= dga_node
-            blk[(_ANG + _A_NODE + 3 * q) * _W + c] = dgam
-            blk[(_ANG + _A_NODE + 3 * q + 1) * _W + c] = dal
-            blk[(_ANG + _A_NODE + 3 * q + 2) * _W + c] = dbe
-            blk[(_PIN + _P_NODE + 3 * q) * _W + c] = dalpha
-            blk[(_PIN + _P_NODE + 3 * q + 1) * _W + c] = dbeta
-            blk[(_PIN + _P_NODE + 3 * q + 2) * _W + c] = dga_node
+        _put_piece(blk, c, t0, t1, piece_k[p0 + c] * h, segments,
+                   _segment_row(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, idx[0]), spin, decoupled, gamma0,
+                   _program_row(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, idx[1]),
+                   _program_row(pb_t0, pb_th0, pb_w0, pb_acc, rip_b, idx[2]))
 
 
 @njit
 def _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_k, piece_t0, piece_t1, p0, m,
-                     blk, idx, state, out, samp, use_libm):
+                     blk, idx, state, out, samp, use_libm, track_given):
     """Step 3 of a segment trajectory: RK4 positions over pieces p0 .. p0 + m - 1, and at each sample
     they complete the attitude, velocity, position, platform angles and the Earth terms (``samp``).
 
     The velocity at the ends of the pieces comes from the segment table (its trig through sincos_rows
     like the nodes'); at the middle it is the middle node's.  ``state`` carries, from block to block,
-    (lat, lon, h), the velocity at the current time and sin, cos of the latitude.
+    (lat, lon, h), the velocity at the current time and sin, cos of the latitude.  ``track_given``:
+    the attitude, velocity, position and Earth terms are there already (see generate_truth), only the
+    platform angles are left to do.
     """
     kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos0 = motion
     pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
@@ -461,6 +550,10 @@ def _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_
         blk[(_EANG + 1) * _W + c] = ps
         blk[(_EANG + 2) * _W + c] = ga
         blk[(_EANG + 3) * _W + c] = v
+    if track_given:
+        _encoder_cols(prog_a, prog_b, decoupled, gamma0, piece_t1, p0, m, idx, blk)
+        _put_sample_cols(piece_k, p0, m, blk, samp, enc, False)
+        return
     sincos_rows(blk, _EANG * _W, _ESIN * _W, _ECOS * _W, np.int64(2), m, _W, use_libm)
     lat, lon, hgt, vE0, vN0, vU0, sl0, cl0 = (state[0], state[1], state[2], state[3], state[4], state[5],
                                             state[6], state[7])
@@ -492,19 +585,92 @@ def _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_
             sl0 = math.sin(lat)
             cl0 = math.cos(lat)
         vE0, vN0, vU0 = vE1, vN1, vU1
+        blk[_EPOS * _W + c] = sl0
+        blk[(_EPOS + 1) * _W + c] = cl0
+        blk[(_EPOS + 2) * _W + c] = hgt
+        blk[(_EPOS + 3) * _W + c] = vE1
+        blk[(_EPOS + 4) * _W + c] = vN1
         if p + 1 == piece_k.shape[0] or piece_k[p + 1] != piece_k[p]:   # the end of interval k: sample k + 1
             k = piece_k[p] + 1
-            t = k * h
             pos[k, 0], pos[k, 1], pos[k, 2] = lat, lon, hgt
             vel[k, 0], vel[k, 1], vel[k, 2] = vE1, vN1, vU1
             att[k, 0] = blk[_EANG * _W + c]
             att[k, 1] = blk[(_EANG + 2) * _W + c]
             att[k, 2] = blk[(_EANG + 1) * _W + c]
-            _put_slow(samp, k, sl0, cl0, hgt, vE1, vN1, model)
-            _put_encoders(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, pb_t0, pb_th0, pb_w0, pb_acc, rip_b, decoupled,
-                          gamma0, idx, t, att[k, 1], enc, k)
     state[0], state[1], state[2], state[3], state[4], state[5], state[6], state[7] = (
         lat, lon, hgt, vE0, vN0, vU0, sl0, cl0)
+    # The Earth terms and platform angles at every piece end, in loops without a chain or a branch (they
+    # vectorise), then copied to the samples the block completes.
+    if model == EARTH_SIMPLIFIED:
+        for c in range(m):
+            _put_slow_col(blk, c, EARTH_SIMPLIFIED)
+    else:
+        for c in range(m):
+            _put_slow_col(blk, c, EARTH_FULL)
+    _encoder_cols(prog_a, prog_b, decoupled, gamma0, piece_t1, p0, m, idx, blk)
+    _put_sample_cols(piece_k, p0, m, blk, samp, enc, True)
+
+
+@njit(inline="always")
+def _put_sample_cols(piece_k, p0, m, blk, samp, enc, earth_terms):
+    """Copy the platform angles (and, if ``earth_terms``, the Earth terms) of the block's columns that
+    end a sample interval to that sample."""
+    for c in range(m):
+        p = p0 + c
+        if p + 1 == piece_k.shape[0] or piece_k[p + 1] != piece_k[p]:
+            k = piece_k[p] + 1
+            if earth_terms:
+                for j in range(_S_RHO - _S_G):
+                    samp[_S_G + j, k] = blk[(_ESLOW + j) * _W + c]
+            enc[k, 0] = blk[_EENC * _W + c]
+            enc[k, 1] = blk[(_EENC + 1) * _W + c]
+
+
+@njit(inline="always")
+def _put_slow_col(blk, c, model):
+    """_put_slow for the piece end of column c, from its _EPOS rows into its _ESLOW rows."""
+    (blk[_ESLOW * _W + c], blk[(_ESLOW + 1) * _W + c], blk[(_ESLOW + 2) * _W + c], blk[(_ESLOW + 3) * _W + c],
+     blk[(_ESLOW + 4) * _W + c], blk[(_ESLOW + 5) * _W + c], blk[(_ESLOW + 6) * _W + c]) = _slow_terms(
+        blk[_EPOS * _W + c], blk[(_EPOS + 1) * _W + c], blk[(_EPOS + 2) * _W + c], blk[(_EPOS + 3) * _W + c],
+        blk[(_EPOS + 4) * _W + c], model)
+
+
+@njit(inline="always")
+def _encoder_angles(pa, pb, decoupled, gamma0, t, gamma):
+    """True platform angles (rad) at time t with roll gamma, from the programs' segments (_program_row)."""
+    al_p, _ = prog_angle(pa[0], pa[1], pa[2], pa[3], pa[4], pa[5], pa[6], t)
+    be_p, _ = prog_angle(pb[0], pb[1], pb[2], pb[3], pb[4], pb[5], pb[6], t)
+    return (al_p - (gamma - gamma0) if decoupled else al_p), be_p
+
+
+@njit
+def _encoder_cols(prog_a, prog_b, decoupled, gamma0, piece_t1, p0, m, idx, blk):
+    """The true platform angles at the end of each piece of the block (rows _EENC, _EENC + 1), the roll
+    from row _EANG + 2; idx[4], idx[5]: running program indices (a piece's end is its sample's time
+    where it ends a sample interval)."""
+    pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
+    pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
+    last_a, last_b = pa_t0.shape[0] - 1, pb_t0.shape[0] - 1
+    t1_v = piece_t1[p0:p0 + m]
+    i_a = _advance(pa_t0, idx[4], last_a, t1_v[0])
+    i_b = _advance(pb_t0, idx[5], last_b, t1_v[0])
+    if (_advance(pa_t0, i_a, last_a, t1_v[m - 1]) == i_a and _advance(pb_t0, i_b, last_b, t1_v[m - 1]) == i_b
+            and rip_a[0] == 0.0 and rip_b[0] == 0.0):
+        idx[4], idx[5] = i_a, i_b
+        pa = _no_ripple(_program_row(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, i_a))
+        pb = _no_ripple(_program_row(pb_t0, pb_th0, pb_w0, pb_acc, rip_b, i_b))
+        for c in range(m):
+            blk[_EENC * _W + c], blk[(_EENC + 1) * _W + c] = _encoder_angles(
+                pa, pb, decoupled, gamma0, t1_v[c], blk[(_EANG + 2) * _W + c])
+        return
+    for c in range(m):
+        t = t1_v[c]
+        idx[4] = _advance(pa_t0, idx[4], last_a, t)
+        idx[5] = _advance(pb_t0, idx[5], last_b, t)
+        blk[_EENC * _W + c], blk[(_EENC + 1) * _W + c] = _encoder_angles(
+            _program_row(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, idx[4]),
+            _program_row(pb_t0, pb_th0, pb_w0, pb_acc, rip_b, idx[5]), decoupled, gamma0, t,
+            blk[(_EANG + 2) * _W + c])
 
 
 @njit(inline="always")
@@ -517,20 +683,24 @@ def _put_encoders(a_t0, a_th0, a_w0, a_acc, rip_a, b_t0, b_th0, b_w0, b_acc, rip
     """
     idx[4] = _advance(a_t0, idx[4], a_t0.shape[0] - 1, t)
     idx[5] = _advance(b_t0, idx[5], b_t0.shape[0] - 1, t)
-    i, j = idx[4], idx[5]
-    al_p, _ = prog_angle(a_t0[i], a_th0[i], a_w0[i], a_acc[i], rip_a[0], rip_a[1], rip_a[2], t)
-    be_p, _ = prog_angle(b_t0[j], b_th0[j], b_w0[j], b_acc[j], rip_b[0], rip_b[1], rip_b[2], t)
-    enc[k, 0] = al_p - (gamma - gamma0) if decoupled else al_p
-    enc[k, 1] = be_p
+    enc[k, 0], enc[k, 1] = _encoder_angles(_program_row(a_t0, a_th0, a_w0, a_acc, rip_a, idx[4]),
+                                           _program_row(b_t0, b_th0, b_w0, b_acc, rip_b, idx[5]), decoupled, gamma0,
+                                           t, gamma)
 
 
 @njit
-def _ballistic_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, n, idx, out, samp):
-    """Attitude, platform angles, acceleration and the Earth and air terms at the samples of a flight."""
+def _ballistic_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, n, idx, out, samp, track_given):
+    """Attitude, platform angles, acceleration and the Earth and air terms at the samples of a flight
+    (``track_given``: all but the platform angles are there already, see generate_truth)."""
     bp = motion.bp
     att, vel, pos, enc, dth, dv = out
     pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
     pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
+    if track_given:
+        for k in range(n + 1):
+            _put_encoders(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, pb_t0, pb_th0, pb_w0, pb_acc, rip_b, decoupled, gamma0,
+                          idx, k * h, att[k, 1], enc, k)
+        return
     euler = np.empty(3)
     erate = np.empty(3)
     Vd = np.empty(3)
@@ -686,7 +856,7 @@ def _ballistic_nodes(h, kdrag, m, blk):
 
 
 @njit
-def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, out):
+def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, track_given, samp, out):
     """Fill the truth arrays ``out`` (kernels.records.TruthOut) for n sample intervals (n+1 samples).
 
     motion: kernels.records.Motion; h: sample interval (s); model: Earth model flag.
@@ -696,7 +866,15 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, out):
     segment, so that each quadrature piece is smooth.
 
     For KIND_BALLISTIC, ``vel`` and ``pos`` must already hold the RK4 flight
-    (see ballistic_integrate); for KIND_SEGMENTS they are computed here.
+    (see ballistic_integrate); for KIND_SEGMENTS they are computed here, unless ``track_given``.
+    ``samp``: zeros of shape (_N_SAMP, n + 1), the per-sample table (TRACK_ROWS: the Earth terms).
+
+    The track (``att``, ``vel``, ``pos`` and of ``samp`` the first TRACK_ROWS rows of a segment
+    trajectory, all of a flight) depends on the motion, h, n, the Earth model and (segments) whether
+    the angles' trig is libm's (decoupled, on a spinning carrier), not on the platform programs:
+    ``track_given`` = True takes it as an earlier call with the same of all these left it in those
+    arrays and computes only the rest, to the same bits (the RK4 position chain is most of a moving
+    segment trajectory's time, attitude and air along the flight a third of a ballistic one's).
 
     Per quadrature piece the trig of every angle is evaluated once, at the middle node; the outer
     nodes rotate it by the angle change, whose sine and cosine are a short series.  Gravity, Earth
@@ -710,7 +888,6 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, out):
     piece_k, piece_t0, piece_t1 = split_pieces(motion.bnd, h, n)
     n_pieces = piece_k.shape[0]
     blk = np.zeros(_N_ROWS * _W)
-    samp = np.zeros((_N_SAMP, n + 1))
     idx = np.zeros(6, np.int64)
     if kind == KIND_SEGMENTS:
         gamma0 = motion.seg_att0[0, 1]
@@ -736,7 +913,7 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, out):
         roll_rate_max = np.max(np.abs(motion.seg_rate[:, 1]))
     else:
         gamma0 = bp[BP_GAMMA0]
-        _ballistic_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, n, idx, out, samp)
+        _ballistic_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, n, idx, out, samp, track_given)
         mid_rows, node_rows = _A_TH, _A_SNODE
         roll_rate_max = max(abs(bp[BP_SPIN0]), abs(bp[BP_SPIN0] - bp[BP_SPIN_DECAY] * n * h))
     # On a spinning carrier, decoupled platform A cancels the roll: the S2 rate is then the difference of
@@ -761,7 +938,7 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, out):
                           node_rows - _A_NODE, m, _W)
         if kind == KIND_SEGMENTS:
             _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_k, piece_t0, piece_t1, p0, m,
-                             blk, idx, state, out, samp, spinning)
+                             blk, idx, state, out, samp, spinning, track_given)
             _gather_samples(piece_k, p0, m, samp, sample_rows, blk)
             _segment_nodes(h, m, blk)
         else:
