@@ -179,7 +179,8 @@ class _TrackCache:
 
     A chunk's settings are every scheme, rate and K of one trajectory in turn, and its truths differ only
     in the platform programs: with the track kept, the RK4 position chain (most of a moving trajectory's
-    truth) runs once per trajectory.  Held read-only; thread-safe (a chunk builds truths on threads).
+    truth) runs once per trajectory.  Never handed out (truths get copies; the kernel only reads the
+    table), so nothing writes on it; thread-safe (a chunk builds truths on threads).
     """
 
     def __init__(self, size: int = 2):
@@ -213,9 +214,10 @@ class _TrackCache:
             return item
 
     def put(self, key: bytes, arrays: tuple) -> None:
-        kept = tuple(np.array(a) for a in arrays)
-        for a in kept:
-            a.setflags(write=False)
+        """Keep copies of (att, vel, pos) and the sample table itself: the truth's arrays are its caller's,
+        the table (which the kernel then only reads) is this cache's alone."""
+        att, vel, pos, samp = arrays
+        kept = (np.array(att), np.array(vel), np.array(pos), samp)
         with self._lock:
             self._items[key] = kept
             self._items.move_to_end(key)
@@ -266,18 +268,20 @@ def build_truth(trajectory: Trajectory, scheme: Scheme, rate_hz: float = DEFAULT
         bnd = np.unique(np.concatenate([bnd, switches]))
     _check_switch_density(bnd, h)
     motion = krec.Motion(kind, seg_t0, v0, acc, att0, rate, bnd, bp, pos0)
-    samp = np.zeros((ktruth.N_SAMPLE_ROWS, n + 1))
-    rows = ktruth.TRACK_ROWS if kind == ktruth.KIND_SEGMENTS else ktruth.N_SAMPLE_ROWS
     track_key = _TrackCache.key(motion, vel[:1], h, n, model, scheme.decoupled)
     track = _tracks.get(track_key)
-    if track is not None:
-        for dst, src in zip((att, vel, pos, samp[:rows]), track):
+    if track is None:
+        rows = ktruth.TRACK_ROWS if kind == ktruth.KIND_SEGMENTS else ktruth.N_SAMPLE_ROWS
+        samp = np.zeros((rows, n + 1))
+    else:
+        for dst, src in zip((att, vel, pos), track[:3]):
             dst[...] = src
+        samp = track[3]
     ktruth.generate_truth(motion, h, n, model, krec.PlatformProgram(*prog_a, scheme.motor_a.ripple),
                           krec.PlatformProgram(*prog_b, scheme.motor_b.ripple), scheme.decoupled, track is not None,
                           samp, krec.TruthOut(att, vel, pos, enc, dth, dv))
     if track is None:
-        _tracks.put(track_key, (att, vel, pos, samp[:rows]))
+        _tracks.put(track_key, (att, vel, pos, samp))
     return Truth(tr, scheme, rate_hz, earth_model, att, vel, pos, enc, dth, dv, flight_time)
 
 

@@ -95,14 +95,14 @@ def sincos_rows(buf, x0, s0, c0, rows, m, stride, use_libm):
     Row i < rows: angles buf[x0 + i stride + j], j < m; sines to buf[s0 + i stride + j], cosines to
     buf[c0 + i stride + j].  The arithmetic ``sincos``, four lanes at a time, for a row whose angles
     are all finite and within SINCOS_MAX_ARG; libm for any other row, or for every row if
-    ``use_libm`` (one pass finds the row's largest angle, so that neither loop has a branch).
+    ``use_libm`` (one pass counts the row's angles out of range, so that neither loop has a branch).
     """
     for i in range(rows):
         # views: their indices are known to be >= 0, which the vectoriser needs
         x = buf[x0 + i * stride: x0 + i * stride + m]
         s = buf[s0 + i * stride: s0 + i * stride + m]
         c = buf[c0 + i * stride: c0 + i * stride + m]
-        if _row_max(x) <= SINCOS_MAX_ARG and not use_libm:
+        if not use_libm and _count_beyond(x, SINCOS_MAX_ARG, True) == 0:
             for j in range(m):
                 s[j], c[j] = sincos(x[j])
         else:
@@ -120,7 +120,7 @@ def small_sincos_rows(buf, x0, s0, c0, rows, m, stride):
         x = buf[x0 + i * stride: x0 + i * stride + m]
         s = buf[s0 + i * stride: s0 + i * stride + m]
         c = buf[c0 + i * stride: c0 + i * stride + m]
-        if _row_max(x) < ROT_SERIES_MAX:
+        if _count_beyond(x, ROT_SERIES_MAX, False) == 0:
             for j in range(m):
                 c[j], s[j] = series_cos_sin(x[j])
         else:
@@ -129,11 +129,16 @@ def small_sincos_rows(buf, x0, s0, c0, rows, m, stride):
 
 
 @njit(inline="always")
-def _row_max(x):
-    """Largest |x[j]| (NaN counts as infinite, so that a row holding one goes to libm)."""
-    big = 0.0
-    for j in range(x.shape[0]):
-        a = abs(x[j])
-        if not a <= big:
-            big = a if a == a else math.inf
-    return big
+def _count_beyond(x, limit, inclusive):
+    """How many x[j] are not |x[j]| <= limit (inclusive) or < limit: NaN counts, being neither.
+
+    An integer sum, which vectorises; a running maximum with NaN handling would not (it was as
+    slow as the series it guards)."""
+    n = 0
+    if inclusive:
+        for j in range(x.shape[0]):
+            n += not abs(x[j]) <= limit
+    else:
+        for j in range(x.shape[0]):
+            n += not abs(x[j]) < limit
+    return n

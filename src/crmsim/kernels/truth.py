@@ -724,11 +724,47 @@ def _gather_samples(piece_k, p0, m, samp, rows, blk):
     """Rows _PK + 2 j and _PK + 2 j + 1 of column c = samp[j, k], samp[j, k + 1] (k: the interval of
     piece p0 + c; j < rows).  The node passes then read the block without indirection, which lets
     them vectorise (an indirect load has no bounds for the compiler's aliasing check)."""
+    if _one_piece_each(piece_k, p0, m):     # then k = k0 + c: copies of contiguous runs
+        k0 = piece_k[p0]
+        for j in range(rows):
+            blk[(_PK + 2 * j) * _W: (_PK + 2 * j) * _W + m] = samp[j, k0:k0 + m]
+            blk[(_PK + 2 * j + 1) * _W: (_PK + 2 * j + 1) * _W + m] = samp[j, k0 + 1:k0 + m + 1]
+        return
     for j in range(rows):
         for c in range(m):
             k = piece_k[p0 + c]
             blk[(_PK + 2 * j) * _W + c] = samp[j, k]
             blk[(_PK + 2 * j + 1) * _W + c] = samp[j, k + 1]
+
+
+@njit(inline="always")
+def _one_piece_each(piece_k, p0, m):
+    """Whether pieces p0 .. p0 + m - 1 are whole sample intervals, one each (no switch inside a
+    sample): every interval has at least one piece, so m pieces over m intervals are one each."""
+    return piece_k[p0 + m - 1] - piece_k[p0] == m - 1
+
+
+@njit
+def _add_nodes(piece_k, p0, m, blk, dth, dv):
+    """Add the weighted node values of the block's pieces to their intervals' increments, node by node
+    in time order (one running sum per interval, the same additions whichever loop does them)."""
+    if _one_piece_each(piece_k, p0, m):     # a loop over pieces per component, which vectorises
+        k0 = piece_k[p0]
+        for i in range(3):
+            dth_i = dth[k0:k0 + m, i]
+            dv_i = dv[k0:k0 + m, i]
+            for c in range(m):
+                dth_i[c] = (((dth_i[c] + blk[(_POUT + i) * _W + c]) + blk[(_POUT + 6 + i) * _W + c])
+                            + blk[(_POUT + 12 + i) * _W + c])
+                dv_i[c] = (((dv_i[c] + blk[(_POUT + 3 + i) * _W + c]) + blk[(_POUT + 9 + i) * _W + c])
+                           + blk[(_POUT + 15 + i) * _W + c])
+        return
+    for c in range(m):
+        k = piece_k[p0 + c]
+        for q in range(3):
+            for i in range(3):
+                dth[k, i] += blk[(_POUT + 6 * q + i) * _W + c]
+                dv[k, i] += blk[(_POUT + 6 * q + 3 + i) * _W + c]
 
 
 @njit(inline="always")
@@ -867,7 +903,8 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, track_given, 
 
     For KIND_BALLISTIC, ``vel`` and ``pos`` must already hold the RK4 flight
     (see ballistic_integrate); for KIND_SEGMENTS they are computed here, unless ``track_given``.
-    ``samp``: zeros of shape (_N_SAMP, n + 1), the per-sample table (TRACK_ROWS: the Earth terms).
+    ``samp``: the per-sample table, (TRACK_ROWS, n + 1) for a segment trajectory (the Earth terms),
+    (N_SAMPLE_ROWS, n + 1) for a flight; only read if ``track_given``.
 
     The track (``att``, ``vel``, ``pos`` and of ``samp`` the first TRACK_ROWS rows of a segment
     trajectory, all of a flight) depends on the motion, h, n, the Earth model and (segments) whether
@@ -903,7 +940,8 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, track_given, 
         vel[0, 0], vel[0, 1], vel[0, 2] = v0 * (-sp0 * ct0), v0 * (cp0 * ct0), v0 * st0
         pos[0, 0], pos[0, 1], pos[0, 2] = pos0[0], pos0[1], pos0[2]
         sl0, cl0 = math.sin(pos0[0]), math.cos(pos0[0])
-        _put_slow(samp, 0, sl0, cl0, pos0[2], vel[0, 0], vel[0, 1], model)
+        if not track_given:              # a given track's table may be shared: it is only read
+            _put_slow(samp, 0, sl0, cl0, pos0[2], vel[0, 0], vel[0, 1], model)
         pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
         pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
         _put_encoders(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, pb_t0, pb_th0, pb_w0, pb_acc, rip_b, decoupled, gamma0, idx,
@@ -944,10 +982,5 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, track_given, 
         else:
             _gather_samples(piece_k, p0, m, samp, sample_rows, blk)
             _ballistic_nodes(h, kdrag, m, blk)
-        for c in range(m):               # node by node in time order, as one running sum per interval
-            k = piece_k[p0 + c]
-            for q in range(3):
-                for i in range(3):
-                    dth[k, i] += blk[(_POUT + 6 * q + i) * _W + c]
-                    dv[k, i] += blk[(_POUT + 6 * q + 3 + i) * _W + c]
+        _add_nodes(piece_k, p0, m, blk, dth, dv)
         p0 = p1
