@@ -237,6 +237,22 @@ def test_a_truth_built_on_a_kept_track_equals_a_fresh_build(name, duration):
             assert np.array_equal(getattr(got, field), getattr(want, field)), field
 
 
+def test_a_track_too_big_for_the_memory_left_is_not_kept(stationary, monkeypatch):
+    """A run near the memory limit must not hold a second copy of its track: with 10 x (track size) - 1
+    bytes available the track is not kept, with 10 x its size + 1 it is."""
+    sch = platform.make_scheme("crm", 60, k=2)
+    run._tracks.clear()
+    t = run.build_truth(stationary, sch, duration=1.0)
+    size = t.att.nbytes + t.vel.nbytes + t.pos.nbytes + (t.n + 1) * 8 * run.ktruth.TRACK_ROWS
+    for avail, kept in ((10 * size - 1, False), (10 * size + 1, True)):
+        run._tracks.clear()
+        monkeypatch.setattr(run, "available_memory_bytes", lambda a=avail: a)
+        run.build_truth(stationary, sch, duration=1.0)
+        hits = run._tracks.hits
+        run.build_truth(stationary, platform.make_scheme("srm", 60), duration=1.0)
+        assert (run._tracks.hits == hits + 1) is kept
+
+
 def test_too_many_switches_within_one_sample_is_a_config_error(stationary):
     """The truth integrates a sample in at most MAX_PIECES_PER_SAMPLE smooth pieces; more switches than that
     (here a custom program of 2 us segments at 1 kHz) is refused by name, before any work."""

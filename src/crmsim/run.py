@@ -217,12 +217,20 @@ class _TrackCache:
         """Keep copies of (att, vel, pos) and the sample table itself: the truth's arrays are its caller's,
         the table (which the kernel then only reads) is this cache's alone."""
         att, vel, pos, samp = arrays
+        if self.too_big(sum(a.nbytes for a in arrays)):
+            return
         kept = (np.array(att), np.array(vel), np.array(pos), samp)
         with self._lock:
             self._items[key] = kept
             self._items.move_to_end(key)
             while len(self._items) > self.size:
                 self._items.popitem(last=False)
+
+    @staticmethod
+    def too_big(nbytes: int) -> bool:
+        """A track is not kept where it would take more than a tenth of the memory available now: a run
+        near the limit of check_memory must not need room for its own copy on top."""
+        return nbytes > available_memory_bytes() / 10
 
     def clear(self) -> None:
         with self._lock:

@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from .._jit import njit
-from .geo import EARTH_FULL, EARTH_SIMPLIFIED, gravity_sc, position_rates_sc, rates_tuple_sc
+from .geo import gravity_sc, position_rates_sc, rates_tuple_sc
 from .rotation import rot_small as _rot_small, rotate
 from .trig import sincos, sincos_rows, small_sincos_rows
 
@@ -441,37 +441,29 @@ def _put_piece(blk, c, t0, t1, ta, segments, sg, spin, decoupled, gamma0, pa, pb
     blk[(_PIN + _P_TA) * _W + c] = ta
     blk[(_PIN + _P_D) * _W + c] = d
     blk[(_PIN + _P_HALF) * _W + c] = half
-    # node by node with constant offsets (a loop over a tuple's items would keep the caller's loop from
-    # vectorising)
-    _put_piece_node(blk, c, 0, _XQ[0] * d, mid, segments, dth_r, dps_r, ga_rate_m, spin_decay, decoupled, pa, pb)
-    _put_piece_node(blk, c, 1, _XQ[1] * d, mid, segments, dth_r, dps_r, ga_rate_m, spin_decay, decoupled, pa, pb)
-    _put_piece_node(blk, c, 2, _XQ[2] * d, mid, segments, dth_r, dps_r, ga_rate_m, spin_decay, decoupled, pa, pb)
-
-
-@njit(inline="always")
-def _put_piece_node(blk, c, q, delta, mid, segments, dth_r, dps_r, ga_rate_m, spin_decay, decoupled, pa, pb):
-    """_put_piece at node q, delta (s) from the middle time mid: the angle changes and the rates."""
-    a_t0, a_th0, a_w0, a_acc, ra0, ra1, ra2 = pa
-    b_t0, b_th0, b_w0, b_acc, rb0, rb1, rb2 = pb
-    if segments:
-        dgam = ga_rate_m * delta
-        dga_node = ga_rate_m
-        blk[(_ANG + _A_SNODE + 2 * q) * _W + c] = dth_r * delta
-        blk[(_ANG + _A_SNODE + 2 * q + 1) * _W + c] = dps_r * delta
-    else:
-        dgam = ga_rate_m * delta - 0.5 * spin_decay * delta * delta
-        dga_node = ga_rate_m - spin_decay * delta
-    dal, dalpha = prog_step(a_t0, a_w0, a_acc, ra0, ra1, ra2, mid, delta)
-    dbe, dbeta = prog_step(b_t0, b_w0, b_acc, rb0, rb1, rb2, mid, delta)
-    if decoupled:
-        dal -= dgam
-        dalpha -= dga_node
-    blk[(_ANG + _A_NODE + 3 * q) * _W + c] = dgam
-    blk[(_ANG + _A_NODE + 3 * q + 1) * _W + c] = dal
-    blk[(_ANG + _A_NODE + 3 * q + 2) * _W + c] = dbe
-    blk[(_PIN + _P_NODE + 3 * q) * _W + c] = dalpha
-    blk[(_PIN + _P_NODE + 3 * q + 1) * _W + c] = dbeta
-    blk[(_PIN + _P_NODE + 3 * q + 2) * _W + c] = dga_node
+    for q in range(3):
+        # _XQ[q] as arithmetic (the same -1.0, 0.0, 1.0): indexing the tuple with the loop's variable
+        # would keep the caller's loop from vectorising
+        delta = (q - 1.0) * d
+        if segments:
+            dgam = ga_rate_m * delta
+            dga_node = ga_rate_m
+            blk[(_ANG + _A_SNODE + 2 * q) * _W + c] = dth_r * delta
+            blk[(_ANG + _A_SNODE + 2 * q + 1) * _W + c] = dps_r * delta
+        else:
+            dgam = ga_rate_m * delta - 0.5 * spin_decay * delta * delta
+            dga_node = ga_rate_m - spin_decay * delta
+        dal, dalpha = prog_step(a_t0, a_w0, a_acc, ra0, ra1, ra2, mid, delta)
+        dbe, dbeta = prog_step(b_t0, b_w0, b_acc, rb0, rb1, rb2, mid, delta)
+        if decoupled:
+            dal -= dgam
+            dalpha -= dga_node
+        blk[(_ANG + _A_NODE + 3 * q) * _W + c] = dgam
+        blk[(_ANG + _A_NODE + 3 * q + 1) * _W + c] = dal
+        blk[(_ANG + _A_NODE + 3 * q + 2) * _W + c] = dbe
+        blk[(_PIN + _P_NODE + 3 * q) * _W + c] = dalpha
+        blk[(_PIN + _P_NODE + 3 * q + 1) * _W + c] = dbeta
+        blk[(_PIN + _P_NODE + 3 * q + 2) * _W + c] = dga_node
 
 
 @njit
@@ -504,12 +496,8 @@ def _piece_inputs(motion, prog_a, prog_b, decoupled, gamma0, h, piece_k, piece_t
         pb = _no_ripple(_program_row(pb_t0, pb_th0, pb_w0, pb_acc, rip_b, i_b))
         # views: their indices are known to be >= 0, which the vectoriser needs
         k_v, t0_v, t1_v = piece_k[p0:p0 + m], piece_t0[p0:p0 + m], piece_t1[p0:p0 + m]
-        if segments:
-            for c in range(m):
-                _put_piece(blk, c, t0_v[c], t1_v[c], k_v[c] * h, True, sg, spin, decoupled, gamma0, pa, pb)
-        else:
-            for c in range(m):
-                _put_piece(blk, c, t0_v[c], t1_v[c], k_v[c] * h, False, sg, spin, decoupled, gamma0, pa, pb)
+        for c in range(m):
+            _put_piece(blk, c, t0_v[c], t1_v[c], k_v[c] * h, segments, sg, spin, decoupled, gamma0, pa, pb)
         return
     for c in range(m):
         t0 = piece_t0[p0 + c]
@@ -601,17 +589,13 @@ def _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_
         lat, lon, hgt, vE0, vN0, vU0, sl0, cl0)
     # The Earth terms and platform angles at every piece end, in loops without a chain or a branch (they
     # vectorise), then copied to the samples the block completes.
-    if model == EARTH_SIMPLIFIED:
-        for c in range(m):
-            _put_slow_col(blk, c, EARTH_SIMPLIFIED)
-    else:
-        for c in range(m):
-            _put_slow_col(blk, c, EARTH_FULL)
+    for c in range(m):
+        _put_slow_col(blk, c, model)
     _encoder_cols(prog_a, prog_b, decoupled, gamma0, piece_t1, p0, m, idx, blk)
     _put_sample_cols(piece_k, p0, m, blk, samp, enc, True)
 
 
-@njit(inline="always")
+@njit
 def _put_sample_cols(piece_k, p0, m, blk, samp, enc, earth_terms):
     """Copy the platform angles (and, if ``earth_terms``, the Earth terms) of the block's columns that
     end a sample interval to that sample."""
