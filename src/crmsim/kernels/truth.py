@@ -334,11 +334,13 @@ def split_pieces(bnd, h, n):
 
 
 # How generate_truth works on a block of pieces (whole sample intervals, at most _W pieces):
-# 1. a scalar pass writes each piece's angles and rates at its Gauss-Legendre nodes (the angle at the
-#    middle node, the change from it to each node) into rows of the block;
+# 1. a pass writes each piece's angles and rates at its Gauss-Legendre nodes (the angle at the middle
+#    node, the change from it to each node) into rows of the block (vectorised where the block lies in
+#    one segment of the trajectory and of both programs, without motor ripple);
 # 2. kernels.trig evaluates their sines and cosines row by row, four lanes at a time: the middle-node
 #    angles by trig.sincos, the changes by the short series of rotation.rot_small;
-# 3. (segment trajectories) RK4 positions, then everything at the samples the block completes;
+# 3. (segment trajectories) RK4 positions, unless the track is given (generate_truth), then the Earth
+#    terms and platform angles at the piece ends in loops that vectorise, copied to the samples;
 # 4. a pass without branches or calls evaluates the rate and specific force at the nodes: it
 #    vectorises across pieces; the node values are then summed into the increments in time order.
 SPIN_LIBM_RATE = 1.0            # rad/s: roll rate from which the angles' trig is libm's (generate_truth)
