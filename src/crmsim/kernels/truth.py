@@ -468,6 +468,20 @@ def _put_piece(blk, c, t0, t1, ta, segments, sg, spin, decoupled, gamma0, pa, pb
         blk[(_PIN + _P_NODE + 3 * q + 2) * _W + c] = dga_node
 
 
+@njit(inline="always")
+def _block_programs(prog_a, prog_b, i_a, i_b, t_first, t_last):
+    """Both programs' running indices advanced to t_first, and whether a block from t_first to t_last
+    (increasing times) lies in one segment of each without motor ripple: the case of the fast loops."""
+    pa_t0, rip_a = prog_a[0], prog_a[4]
+    pb_t0, rip_b = prog_b[0], prog_b[4]
+    last_a, last_b = pa_t0.shape[0] - 1, pb_t0.shape[0] - 1
+    i_a = _advance(pa_t0, i_a, last_a, t_first)
+    i_b = _advance(pb_t0, i_b, last_b, t_first)
+    fast = (rip_a[0] == 0.0 and rip_b[0] == 0.0 and _advance(pa_t0, i_a, last_a, t_last) == i_a
+            and _advance(pb_t0, i_b, last_b, t_last) == i_b)
+    return i_a, i_b, fast
+
+
 @njit
 def _piece_inputs(motion, prog_a, prog_b, decoupled, gamma0, h, piece_k, piece_t0, piece_t1, p0, m, idx, blk):
     """Step 1 for pieces p0 .. p0 + m - 1 (columns 0 .. m - 1 of the _ANG and _PIN rows of ``blk``).
@@ -487,11 +501,8 @@ def _piece_inputs(motion, prog_a, prog_b, decoupled, gamma0, h, piece_k, piece_t
     mid_first = 0.5 * (piece_t1[p0] + piece_t0[p0])
     mid_last = 0.5 * (piece_t1[p0 + m - 1] + piece_t0[p0 + m - 1])
     i_s = _advance(seg_t0, idx[0], last_seg, mid_first) if segments else idx[0]
-    i_a = _advance(pa_t0, idx[1], last_a, mid_first)
-    i_b = _advance(pb_t0, idx[2], last_b, mid_first)
-    uniform = ((not segments or _advance(seg_t0, i_s, last_seg, mid_last) == i_s)
-               and _advance(pa_t0, i_a, last_a, mid_last) == i_a and _advance(pb_t0, i_b, last_b, mid_last) == i_b)
-    if uniform and rip_a[0] == 0.0 and rip_b[0] == 0.0:
+    i_a, i_b, fast = _block_programs(prog_a, prog_b, idx[1], idx[2], mid_first, mid_last)
+    if fast and (not segments or _advance(seg_t0, i_s, last_seg, mid_last) == i_s):
         idx[0], idx[1], idx[2] = i_s, i_a, i_b
         sg = _segment_row(seg_t0, seg_v0, seg_a, seg_att0, seg_rate, i_s)
         pa = _no_ripple(_program_row(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, i_a))
@@ -516,7 +527,7 @@ def _piece_inputs(motion, prog_a, prog_b, decoupled, gamma0, h, piece_k, piece_t
 
 
 @njit
-def _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_k, piece_t0, piece_t1, p0, m,
+def _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, piece_k, piece_t0, piece_t1, p0, m,
                      blk, idx, state, out, samp, use_libm, track_given):
     """Step 3 of a segment trajectory: RK4 positions over pieces p0 .. p0 + m - 1, and at each sample
     they complete the attitude, velocity, position, platform angles and the Earth terms (``samp``).
@@ -528,8 +539,6 @@ def _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_
     platform angles are left to do.
     """
     kind, seg_t0, seg_v0, seg_a, seg_att0, seg_rate, bnd, bp, pos0 = motion
-    pa_t0, pa_th0, pa_w0, pa_acc, rip_a = prog_a
-    pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
     att, vel, pos, enc, dth, dv = out
     last_seg = seg_t0.shape[0] - 2
     for c in range(m):                       # pitch and yaw at every piece end
@@ -638,10 +647,8 @@ def _encoder_cols(prog_a, prog_b, decoupled, gamma0, piece_t1, p0, m, idx, blk):
     pb_t0, pb_th0, pb_w0, pb_acc, rip_b = prog_b
     last_a, last_b = pa_t0.shape[0] - 1, pb_t0.shape[0] - 1
     t1_v = piece_t1[p0:p0 + m]
-    i_a = _advance(pa_t0, idx[4], last_a, t1_v[0])
-    i_b = _advance(pb_t0, idx[5], last_b, t1_v[0])
-    if (_advance(pa_t0, i_a, last_a, t1_v[m - 1]) == i_a and _advance(pb_t0, i_b, last_b, t1_v[m - 1]) == i_b
-            and rip_a[0] == 0.0 and rip_b[0] == 0.0):
+    i_a, i_b, fast = _block_programs(prog_a, prog_b, idx[4], idx[5], t1_v[0], t1_v[m - 1])
+    if fast:
         idx[4], idx[5] = i_a, i_b
         pa = _no_ripple(_program_row(pa_t0, pa_th0, pa_w0, pa_acc, rip_a, i_a))
         pb = _no_ripple(_program_row(pb_t0, pb_th0, pb_w0, pb_acc, rip_b, i_b))
@@ -961,7 +968,7 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, track_given, 
         small_sincos_rows(blk, (_ANG + _A_NODE) * _W, (_SIN + _A_NODE) * _W, (_COS + _A_NODE) * _W,
                           node_rows - _A_NODE, m, _W)
         if kind == KIND_SEGMENTS:
-            _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, piece_k, piece_t0, piece_t1, p0, m,
+            _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, piece_k, piece_t0, piece_t1, p0, m,
                              blk, idx, state, out, samp, spinning, track_given)
             _gather_samples(piece_k, p0, m, samp, sample_rows, blk)
             _segment_nodes(h, m, blk)
