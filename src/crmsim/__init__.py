@@ -4,7 +4,7 @@
 ``crmsim.design(...)`` chooses a rotation scheme for an IMU, flights and motors (crmsim.api, docs/api.md);
 all are imported on first use, so ``import crmsim`` stays cheap.
 """
-__version__ = "0.4.2"
+__version__ = "0.5.0"
 
 __all__ = ["simulate", "load", "design", "__version__"]
 

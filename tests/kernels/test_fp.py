@@ -61,3 +61,52 @@ def test_small_integer_conversion_by_bits_equals_a_conversion():
     got = _small(x)
     np.testing.assert_array_equal(got, x.astype(np.float64))
     assert all(int(g) == int(v) for g, v in zip(got, x))
+
+
+@numba.njit
+def _bits32(x):
+    out_bits = np.empty(x.shape[0], dtype=np.uint32)
+    back = np.empty(x.shape[0], dtype=np.float32)
+    for i in range(x.shape[0]):
+        out_bits[i] = fp.f32_to_bits(x[i])
+        back[i] = fp.bits_to_f32(out_bits[i])
+    return out_bits, back
+
+
+@numba.njit
+def _fma32(a, b, c):
+    f = np.empty(a.shape[0], dtype=np.float32)
+    for i in range(a.shape[0]):
+        f[i] = fp.fma32(a[i], b[i], c[i])
+    return f
+
+
+def test_single_precision_bit_casts_are_numpys_views():
+    x = np.array([0.0, -0.0, 1.0, -2.5, np.pi, 1e-40, np.inf, -np.inf, 2.0 ** 24], dtype=np.float32)
+    bits, back = _bits32(x)
+    np.testing.assert_array_equal(bits, x.view(np.uint32))
+    np.testing.assert_array_equal(back.view(np.uint32), x.view(np.uint32))
+
+
+def test_single_precision_fma_rounds_once():
+    # a * b of two float32 is exact in float64, so the exact sum as a Fraction, rounded to float32 once
+    # (float32's own rounding of the exact double when the double holds it, else through Fraction)
+    r = np.random.default_rng(4)
+    a = r.uniform(-1, 1, 2000).astype(np.float32)
+    b = r.uniform(-1, 1, 2000).astype(np.float32)
+    c = (-(a.astype(np.float64) * b) + r.uniform(-1e-8, 1e-8, 2000)).astype(np.float32)
+    f = _fma32(a, b, c)
+    exact = [Fraction(float(ai)) * Fraction(float(bi)) + Fraction(float(ci)) for ai, bi, ci in zip(a, b, c)]
+    ref = np.array([_round_to_f32(e) for e in exact], dtype=np.float32)
+    np.testing.assert_array_equal(f, ref)
+    assert np.any(f != (a * b + c))                         # the test can tell one rounding from two
+
+
+def _round_to_f32(q):
+    """The float32 nearest to the rational q (ties to even), by exact comparison of the two neighbours."""
+    x = np.float32(float(q))                                # within one float32 step of q
+    lo, hi = (np.nextafter(x, np.float32(-np.inf)), x) if Fraction(float(x)) > q else (x, np.nextafter(x, np.float32(np.inf)))
+    d_lo, d_hi = q - Fraction(float(lo)), Fraction(float(hi)) - q
+    if d_lo != d_hi:
+        return lo if d_lo < d_hi else hi
+    return lo if (lo.view(np.uint32) & 1) == 0 else hi

@@ -61,12 +61,13 @@ def _lane_stream_impl(states, n_blocks):
     L = lanes.LANES
     W = np.zeros(lanes.NW * L)
     U = W.view(np.uint64)
+    F = np.empty(6 * L, np.float32)
     for j in range(L):
         for w in range(STATE_WORDS):
             U[(lanes.R_S + w) * L + j] = states[j, w]
     out = np.empty((L, 6 * n_blocks))
     for b in range(n_blocks):
-        lanes.lane_normals6(W, U, lanes.R_Z)
+        lanes.lane_normals6(U, F, lanes.R_Z)
         for j in range(L):
             for m in range(6):
                 out[j, 6 * b + m] = W[(lanes.R_Z + m) * L + j]

@@ -1,4 +1,4 @@
-"""The per-draw noise generator: reproducible streams, exact-to-rounding Box-Muller parts, N(0, 1) statistics."""
+"""The per-draw noise generator: reproducible streams, Box-Muller parts exact to float32 rounding, N(0, 1) statistics."""
 import mpmath
 import numba
 import numpy as np
@@ -10,7 +10,8 @@ from crmsim.kernels import rng
 from crmsim.kernels.rng import fill_normals
 
 mpmath.mp.dps = 40
-ULP1 = 2.0 ** -52          # one unit in the last place of a number in [1, 2)
+ULP1 = 2.0 ** -23          # one unit in the last place of a float32 in [1, 2)
+LOW32 = np.uint64(0xFFFFFFFF)
 
 
 def _draw(seed_words, n):
@@ -24,18 +25,20 @@ def _draw(seed_words, n):
 def _parts(words):
     out = np.empty((words.shape[0], 3))
     for i in range(words.shape[0]):
-        out[i, 0] = rng.neg_log_unit(words[i])
-        out[i, 1], out[i, 2] = rng.sincos_turn(words[i])
+        out[i, 0] = rng.neg_log_unit(words[i] >> np.uint64(32))
+        out[i, 1], out[i, 2] = rng.sincos_turn(words[i] & LOW32)
     return out
 
 
 def _edge_words():
-    """Words at the generator's boundaries: extreme u, mantissa near sqrt(2), quadrant and half edges."""
-    w = [0, 2 ** 64 - 1, 2 ** 11, 2 ** 63, 2 ** 62, 2 ** 61, 3 * 2 ** 62, 2 ** 62 - 2 ** 11, 2 ** 61 - 2 ** 11]
-    k_sqrt2 = int(np.sqrt(2.0) * 2 ** 52)              # k + 1 with mantissa just below and above sqrt(2)
-    for k in (k_sqrt2 - 2, k_sqrt2 - 1, k_sqrt2, k_sqrt2 + 1, 2 ** 52 - 1, 2 ** 52, 2 ** 53 - 1):
-        w.append(k << 11)
-    return np.array(w, dtype=np.uint64)
+    """Words at the generator's boundaries: extreme u, float32(k + 1) mantissa near sqrt(2), k + 1 where
+    float32 starts rounding, quadrant and half edges of the angle."""
+    k_sqrt2 = int(np.sqrt(2.0) * 2 ** 23)              # k + 1 with mantissa just below and above sqrt(2)
+    uppers = [0, 1, 2 ** 32 - 1, 2 ** 32 - 2, 2 ** 24 - 2, 2 ** 24 - 1, 2 ** 24, 2 ** 31,
+              k_sqrt2 - 2, k_sqrt2 - 1, k_sqrt2, k_sqrt2 + 1, 2 ** 23 - 1, 2 ** 23]
+    lowers = [0, 2 ** 32 - 1, 2 ** 5, 2 ** 31, 2 ** 30, 2 ** 29, 3 * 2 ** 30, 2 ** 30 - 2 ** 5, 2 ** 29 - 2 ** 5,
+              2 ** 29 + 2 ** 5, 2 ** 31 - 1]
+    return np.array([(k << 32) | a for k in uppers for a in lowers], dtype=np.uint64)
 
 
 def test_state_size_matches_the_seeds():
@@ -85,38 +88,47 @@ def test_same_seed_same_stream_and_different_seeds_differ():
     assert not np.allclose(a, c) and not np.allclose(a, d)
 
 
-def test_log_and_sincos_are_exact_to_rounding():
+def test_log_and_sincos_are_exact_to_float32_rounding():
     words = np.concatenate([np.random.default_rng(2).integers(0, 2 ** 64, 3000, dtype=np.uint64, endpoint=False),
                             _edge_words()])
     got = _parts(words)
     worst_log = worst_trig = 0.0
     for i, w in enumerate(words):
         w = int(w)
-        u = mpmath.mpf((w >> 11) + 1) / 2 ** 53
+        # the generator's u: k + 1 rounded once to float32 (exact below 2^24), times 2^-32
+        u = mpmath.mpf(float(np.float32(float((w >> 32) + 1)))) / 2 ** 32
         ref = -mpmath.log(u)
         if ref != 0:
             worst_log = max(worst_log, abs(float((mpmath.mpf(got[i, 0]) - ref) / ref)))
         else:
             assert got[i, 0] == 0.0
-        theta = 2 * mpmath.pi * mpmath.mpf(w >> 11) / 2 ** 53
+        theta = 2 * mpmath.pi * mpmath.mpf((w & 0xFFFFFFFF) >> 5) / 2 ** 27
         worst_trig = max(worst_trig, abs(float(mpmath.sin(theta)) - got[i, 1]),
                          abs(float(mpmath.cos(theta)) - got[i, 2]))
-    assert worst_log < 2 * ULP1, worst_log / ULP1           # measured: 1.5 ulp
-    assert worst_trig < 1.5 * ULP1 / 2, worst_trig / ULP1   # absolute, on values of magnitude <= 1
+    assert worst_log < 1.5 * ULP1, worst_log / ULP1            # relative
+    assert worst_trig < 1.5 * ULP1 / 2, worst_trig / ULP1      # absolute, on values of magnitude <= 1
+
+
+def _groups(x):
+    """A stream's variates as (cosine, sine) of each word: groups of six are three cosines, three sines."""
+    g = x[: x.size // 6 * 6].reshape(-1, 6)
+    return g[:, :3].ravel(), g[:, 3:].ravel()
 
 
 def test_normal_statistics():
-    x = _draw(noise_seed(42, 0), 200_000)
+    x = _draw(noise_seed(42, 0), 200_004)
     assert abs(x.mean()) < 5 * 1 / np.sqrt(x.size)
     assert abs(x.std() - 1) < 0.01
-    # Kolmogorov-Smirnov against N(0,1) and no lag-1 correlation (inside and across pairs)
+    # Kolmogorov-Smirnov against N(0,1), no lag-1 correlation, none between the two variates of a word
     assert stats.kstest(x, "norm").pvalue > 1e-3
-    assert abs(np.corrcoef(x[0::2], x[1::2])[0, 1]) < 0.01
-    assert abs(np.corrcoef(x[1:-1:2], x[2::2])[0, 1]) < 0.01
-    # the pair's squared radius is chi-squared with 2 degrees of freedom, its angle uniform
-    r2 = x[0::2] ** 2 + x[1::2] ** 2
-    assert stats.kstest(r2, "expon", args=(0, 2)).pvalue > 1e-3
-    assert stats.kstest(np.arctan2(x[1::2], x[0::2]), "uniform", args=(-np.pi, 2 * np.pi)).pvalue > 1e-3
+    assert abs(np.corrcoef(x[:-1], x[1:])[0, 1]) < 0.01
+    c, s = _groups(x)
+    assert abs(np.corrcoef(c, s)[0, 1]) < 0.01
+    # a word's squared radius is chi-squared with 2 degrees of freedom, its angle uniform
+    assert stats.kstest(c ** 2 + s ** 2, "expon", args=(0, 2)).pvalue > 1e-3
+    assert stats.kstest(np.arctan2(s, c), "uniform", args=(-np.pi, 2 * np.pi)).pvalue > 1e-3
+    # single precision, converted exactly
+    np.testing.assert_array_equal(x.astype(np.float32).astype(np.float64), x)
 
 
 def test_tails_and_centre_have_the_normal_probabilities():
@@ -127,28 +139,52 @@ def test_tails_and_centre_have_the_normal_probabilities():
         k = int(((np.abs(x) > lo) & (np.abs(x) <= hi)).sum())
         sd = np.sqrt(x.size * p * (1 - p))
         assert abs(k - x.size * p) < 5 * sd, (lo, hi, k, x.size * p)
-    assert np.abs(x).max() <= np.sqrt(2 * 53 * np.log(2))
+    assert np.abs(x).max() <= np.sqrt(2 * 32 * np.log(2)) * (1 + 2 * ULP1)
 
 
-def test_stream_advances_one_word_per_normal_and_odd_counts():
+def test_stream_advances_three_words_per_six_normals_and_partial_groups():
     @numba.njit
     def advance(s, n):
         for _ in range(n):
             rng.next_u64(s)
 
     s = noise_seed(3, 2)
-    n = 50_000
+    n = 50_004
     t = s.copy()
     out = np.empty(n)
     fill_normals(t, out, n)
     ref = s.copy()
-    advance(ref, n)
+    advance(ref, n // 2)
     np.testing.assert_array_equal(t, ref)
-    # an odd count takes a whole pair for its last variate and drops the pair's second
-    odd = np.empty(7)
+    # a partial group draws its three words whole and keeps the first variates of the group
+    part = np.empty(7)
     t = s.copy()
-    fill_normals(t, odd, 7)
-    np.testing.assert_array_equal(odd, out[:7])
+    fill_normals(t, part, 7)
+    np.testing.assert_array_equal(part, out[:7])
     ref = s.copy()
-    advance(ref, 8)
+    advance(ref, 6)
     np.testing.assert_array_equal(t, ref)
+
+
+def test_a_group_is_the_cosines_then_the_sines_of_its_three_words():
+    # Box-Muller by numpy's own log, sqrt, sin and cos on the same u and angle: agreement to float32
+    s = noise_seed(11, 4)
+
+    @numba.njit
+    def words(s, n):
+        out = np.empty(n, np.uint64)
+        for i in range(n):
+            out[i] = rng.next_u64(s)
+        return out
+
+    w = words(s.copy(), 3000)
+    x = np.empty(1998)                           # 333 groups: 999 words
+    fill_normals(s.copy(), x, x.size)
+    k = (w >> np.uint64(32)).astype(np.float64)
+    u = (k + 1).astype(np.float32).astype(np.float64) / 2 ** 32
+    theta = 2 * np.pi * ((w & LOW32) >> np.uint64(5)).astype(np.float64) / 2 ** 27
+    r = np.sqrt(-2 * np.log(u))
+    ref = np.stack([r * np.cos(theta), r * np.sin(theta)], 1)[:999]           # per word: (cos, sin)
+    c, sn = _groups(x)
+    np.testing.assert_allclose(c, ref[:, 0], rtol=0, atol=1e-6 * 6.7)
+    np.testing.assert_allclose(sn, ref[:, 1], rtol=0, atol=1e-6 * 6.7)

@@ -59,3 +59,34 @@ def small_u64_to_f64(typingctx, x):
         biased = builder.or_(args[0], ir.Constant(ir.IntType(64), _TWO52_BITS))
         return builder.fsub(builder.bitcast(biased, ir.DoubleType()), ir.Constant(ir.DoubleType(), _TWO52))
     return sig, codegen
+
+
+# single precision, for the noise generator's arithmetic on eight lanes of a 256-bit vector
+@intrinsic
+def f32_to_bits(typingctx, x):
+    """The IEEE-754 bits of a float32, as uint32 (a bit cast)."""
+    sig = types.uint32(types.float32)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(32))
+    return sig, codegen
+
+
+@intrinsic
+def bits_to_f32(typingctx, x):
+    """The float32 with the given IEEE-754 bits (uint32)."""
+    sig = types.float32(types.uint32)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.FloatType())
+    return sig, codegen
+
+
+@intrinsic
+def fma32(typingctx, a, b, c):
+    """a * b + c in float32, rounded once (llvm.fma.f32)."""
+    sig = types.float32(types.float32, types.float32, types.float32)
+
+    def codegen(context, builder, signature, args):
+        return builder.fma(args[0], args[1], args[2])
+    return sig, codegen

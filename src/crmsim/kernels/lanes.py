@@ -40,7 +40,7 @@ from .geo import nav_terms, radii, radii_sc
 from .ins import (EP_GM_A_SIG, EP_GM_G_SIG, EP_SIG_AW, EP_SIG_GW, NQ, Q_P3, S_FINAL, S_MAXABS, S_RMS,
                   STATUS_DIVERGED, encoder_dcm, evaluation_due, init_gauss_markov, markov_step, noise_setup,
                   run_errors, sensor_axis)
-from .rng import STATE_WORDS, normal_pair, normal_pair_from_words, xoshiro_step
+from .rng import STATE_WORDS, normal_pair, normal_pair_from_halves, xoshiro_step
 from .rotation import _R6, _R20, _R30, _R42, _R56, _R72, euler_to_dcm, orthonormalize, platform_dcm, rot_series
 
 LANES = 8              # draws per tile: AVX-512 holds 8 doubles (AVX2: two vectors of 4)
@@ -191,117 +191,137 @@ def load9(W, row, j):
 
 
 @njit(inline="always")
-def _six_words(s0, s1, s2, s3):
-    """Six xoshiro256** steps from the state (s0..s3): (w0, ..., w5, s0, s1, s2, s3)."""
+def _three_words(s0, s1, s2, s3):
+    """Three xoshiro256** steps from the state (s0..s3): (w0, w1, w2, s0, s1, s2, s3)."""
     w0, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
     w1, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
     w2, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-    w3, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-    w4, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-    w5, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-    return w0, w1, w2, w3, w4, w5, s0, s1, s2, s3
+    return w0, w1, w2, s0, s1, s2, s3
 
 
 @njit(inline="always")
-def _three_pairs(W, row, j, w0, w1, w2, w3, w4, w5):
-    """W[(row + m) * LANES + j], m = 0..5 = the three normal pairs of six words."""
+def _park_words(U, row, j, w0, w1, w2):
+    """Lane j's three words of the group of rows row..row+5, parked in its sine rows row+3..row+5."""
     L = LANES
-    W[(row + 0) * L + j], W[(row + 1) * L + j] = normal_pair_from_words(w0, w1)
-    W[(row + 2) * L + j], W[(row + 3) * L + j] = normal_pair_from_words(w2, w3)
-    W[(row + 4) * L + j], W[(row + 5) * L + j] = normal_pair_from_words(w4, w5)
+    U[(row + 3) * L + j] = w0
+    U[(row + 4) * L + j] = w1
+    U[(row + 5) * L + j] = w2
 
 
 @njit(inline="always")
-def lane_normals6(W, U, row):
-    """W[(row + m) * LANES + lane], m = 0..5 = the next six N(0, 1) of each lane's stream (three pairs).
+def _make_group(U, F, row):
+    """Rows row..row+5 of every lane = the group of six normals of the words parked in rows row+3..row+5
+    (``rng.fill_normals``' order: the three cosine variates, then the three sine ones).
 
-    All lanes at once (vectorised: W and U are the work buffer and its uint64
-    view, so the compiler sees one object); the same words and arithmetic as
-    ``rng.normal_pair``, so the variates are exactly the scalar generator's.
-    The six steps are written out (``_six_words``): a loop over them would stay
-    a loop inside the lane loop, and the lane loop would not vectorise.
+    One loop over the 24 words of the tile, 32-bit halves in and float32 out, so
+    a 256-bit vector holds eight of them: with the float64 rows as its output
+    LLVM would size the vectors for doubles, four to a vector.  F (float32[6 *
+    LANES]) is an array of its own, not a view of the work buffer: LLVM cannot
+    order the loads and stores of two differently typed views of one buffer and
+    would not vectorise the loop (little-endian: a word's lower half comes first).
+    """
+    L = LANES
+    V = U.view(np.uint32)
+    W = U.view(np.float64)
+    first = 2 * (row + 3) * L
+    for p in range(3 * L):
+        F[p], F[3 * L + p] = normal_pair_from_halves(np.uint64(V[first + 2 * p + 1]), np.uint64(V[first + 2 * p]))
+    for q in range(6 * L):
+        W[row * L + q] = np.float64(F[q])
+
+
+@njit(inline="always")
+def lane_normals6(U, F, row):
+    """W[(row + m) * LANES + lane], m = 0..5 = the next six N(0, 1) of each lane's stream (one group).
+
+    All lanes at once (vectorised; U is the work buffer's uint64 view, F a float32[6 * LANES] scratch):
+    the same words and arithmetic as ``rng.fill_normals``, so the variates are exactly the scalar
+    generator's.
     """
     L = LANES
     for j in range(L):
-        w0, w1, w2, w3, w4, w5, s0, s1, s2, s3 = _six_words(
+        w0, w1, w2, s0, s1, s2, s3 = _three_words(
             U[(R_S + 0) * L + j], U[(R_S + 1) * L + j], U[(R_S + 2) * L + j], U[(R_S + 3) * L + j])
         U[(R_S + 0) * L + j] = s0
         U[(R_S + 1) * L + j] = s1
         U[(R_S + 2) * L + j] = s2
         U[(R_S + 3) * L + j] = s3
-        _three_pairs(W, row, j, w0, w1, w2, w3, w4, w5)
+        _park_words(U, row, j, w0, w1, w2)
+    _make_group(U, F, row)
 
 
 @njit(inline="always")
-def lane_normals12(W, U, row_a, row_b):
-    """The next twelve N(0, 1) of each lane's stream: the first six in rows row_a..row_a+5, the next six
-    in rows row_b..row_b+5 (as two ``lane_normals6`` calls, in one lane loop: twice the independent work
-    per pass, which the out-of-order core overlaps; about a tenth less time per normal on AVX2)."""
+def lane_normals12(U, F, row_a, row_b):
+    """The next twelve N(0, 1) of each lane's stream: the first group in rows row_a..row_a+5, the next in
+    rows row_b..row_b+5 (the words of both in one lane loop)."""
     L = LANES
     for j in range(L):
-        w0, w1, w2, w3, w4, w5, s0, s1, s2, s3 = _six_words(
+        w0, w1, w2, s0, s1, s2, s3 = _three_words(
             U[(R_S + 0) * L + j], U[(R_S + 1) * L + j], U[(R_S + 2) * L + j], U[(R_S + 3) * L + j])
-        w6, w7, w8, w9, w10, w11, s0, s1, s2, s3 = _six_words(s0, s1, s2, s3)
+        w3, w4, w5, s0, s1, s2, s3 = _three_words(s0, s1, s2, s3)
         U[(R_S + 0) * L + j] = s0
         U[(R_S + 1) * L + j] = s1
         U[(R_S + 2) * L + j] = s2
         U[(R_S + 3) * L + j] = s3
-        _three_pairs(W, row_a, j, w0, w1, w2, w3, w4, w5)
-        _three_pairs(W, row_b, j, w6, w7, w8, w9, w10, w11)
+        _park_words(U, row_a, j, w0, w1, w2)
+        _park_words(U, row_b, j, w3, w4, w5)
+    _make_group(U, F, row_a)
+    _make_group(U, F, row_b)
 
 
 # Where navigate_tile draws normals, each its own compiled function (not inlined: one copy of the
 # generator per call site inside navigate_tile made it the largest part of the kernel's compile). Each
-# takes only the uint64 view and derives the float view from it, so the compiler still sees one object
-# and constant rows, and vectorises the lane loop. Per sample a stream gives white 6, then Gauss-Markov 6;
+# takes the uint64 view and derives the float view from it, so the compiler sees one object and
+# constant rows, and vectorises the lane loops. Per sample a stream gives white 6, then Gauss-Markov 6;
 # an epoch of two samples draws both samples' normals in calls of twelve.
 @njit(fastmath={"contract"})
-def _normals_white_1(U):
-    lane_normals6(U.view(np.float64), U, R_Z)
+def _normals_white_1(U, F):
+    lane_normals6(U, F, R_Z)
 
 
 @njit(fastmath={"contract"})
-def _normals_gm_1(U):
-    lane_normals6(U.view(np.float64), U, R_Z + 6)
+def _normals_gm_1(U, F):
+    lane_normals6(U, F, R_Z + 6)
 
 
 @njit(fastmath={"contract"})
-def _normals_white_12(U):
-    lane_normals12(U.view(np.float64), U, R_Z, R_Z + Z_PER_SAMPLE)
+def _normals_white_12(U, F):
+    lane_normals12(U, F, R_Z, R_Z + Z_PER_SAMPLE)
 
 
 @njit(fastmath={"contract"})
-def _normals_gm_12(U):
-    lane_normals12(U.view(np.float64), U, R_Z + 6, R_Z + Z_PER_SAMPLE + 6)
+def _normals_gm_12(U, F):
+    lane_normals12(U, F, R_Z + 6, R_Z + Z_PER_SAMPLE + 6)
 
 
 @njit(fastmath={"contract"})
-def _normals_both_1(U):
-    lane_normals12(U.view(np.float64), U, R_Z, R_Z + 6)
+def _normals_both_1(U, F):
+    lane_normals12(U, F, R_Z, R_Z + 6)
 
 
 @njit(fastmath={"contract"})
-def _normals_both_2(U):
-    lane_normals12(U.view(np.float64), U, R_Z + Z_PER_SAMPLE, R_Z + Z_PER_SAMPLE + 6)
+def _normals_both_2(U, F):
+    lane_normals12(U, F, R_Z + Z_PER_SAMPLE, R_Z + Z_PER_SAMPLE + 6)
 
 
 @njit
-def draw_epoch_normals(U, has_white, has_gm, two):
-    """This epoch's normals of every lane, in each stream's order (see above); rows R_Z.."""
+def draw_epoch_normals(U, F, has_white, has_gm, two):
+    """This epoch's normals of every lane, in each stream's order (see above); rows R_Z..
+    (F: float32[6 * LANES] scratch)."""
     if has_white and has_gm:
-        _normals_both_1(U)
+        _normals_both_1(U, F)
         if two:
-            _normals_both_2(U)
+            _normals_both_2(U, F)
     elif has_white:
         if two:
-            _normals_white_12(U)
+            _normals_white_12(U, F)
         else:
-            _normals_white_1(U)
+            _normals_white_1(U, F)
     elif has_gm:
         if two:
-            _normals_gm_12(U)
+            _normals_gm_12(U, F)
         else:
-            _normals_gm_1(U)
+            _normals_gm_1(U, F)
 
 
 @njit(inline="always")
@@ -538,6 +558,7 @@ def navigate_tile(truth, draws, settings, out, ET, lane_draw):
     # one buffer for everything the lane loops touch: the compiler then proves the
     # rows independent (constant offsets into one object) and vectorises the loops
     W = np.zeros(NW * L)
+    F = np.empty(6 * L, dtype=np.float32)     # the generator's scratch (_make_group)
     U = W.view(np.uint64)
     for j in range(L):
         W[R_ACT * L + j] = 1.0
@@ -626,7 +647,7 @@ def navigate_tile(truth, draws, settings, out, ET, lane_draw):
         # (constant rows at every call: a runtime row would hide from the compiler that the
         # normals' rows never overlap the generator state, and the loop would stay scalar)
         if has_white or has_gm:      # a noise-free tile skips the call (about 1 ns per run-sample)
-            draw_epoch_normals(U, has_white, has_gm, two)
+            draw_epoch_normals(U, F, has_white, has_gm, two)
         # ideal increments of the epoch, shared by all lanes
         d1x, d1y, d1z = dth[k, 0], dth[k, 1], dth[k, 2]
         u1x, u1y, u1z = dv[k, 0], dv[k, 1], dv[k, 2]

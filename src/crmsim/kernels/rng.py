@@ -4,43 +4,52 @@ Each run owns a 4-word xoshiro256** state, seeded from numpy's SeedSequence
 keyed by (study seed, draw id), so a run's noise depends on nothing but its
 draw: not on the order of execution, the chunking or the thread count.
 
-Normals come in pairs, two 64-bit words a pair (Box-Muller):
+One 64-bit word gives two normals (Box-Muller), in single precision:
 
-    z0 = r cos(theta), z1 = r sin(theta),  r = sqrt(-2 ln u1),  theta = 2 pi u2,
+    r = sqrt(-2 ln u),  u = (k + 1) 2^-32 in (0, 1],  k = the word's upper 32 bits,
+    theta = 2 pi a 2^-27,  a = bits 31-5 of the word (its lower half),
+    the pair (r cos theta, r sin theta).
 
-with u1 = (k1 + 1) 2^-53 in (0, 1] and u2 = k2 2^-53 in [0, 1) from the top 53
-bits k of each word.  The logarithm, sine and cosine are hand-made (no libm, no
-table, no branch, no rejection), which is what lets the lock-step lanes of
-``kernels.lanes`` vectorise them:
+Three words make a group of six normals, in the order r0 cos theta0, r1 cos theta1,
+r2 cos theta2, r0 sin theta0, r1 sin theta1, r2 sin theta2 (the cosines of the
+three words, then their sines): that order lets the lane kernel compute a group of
+every lane in one loop over 24 words whose outputs lie in two runs of memory.
 
-* ln u1: exponent and mantissa of the exactly converted integer k1 + 1 (a bit
-  cast), ln m = 2 atanh(f / (2 + f)) by a minimax polynomial for m in
-  [sqrt(1/2), sqrt(2)), k ln 2 in two parts; error <= 1.5 ulp (tests: against mpmath);
-* sin, cos of theta: the top bits of the word are the quadrant and the half
-  quadrant, the next 50 bits the angle within it, so there is no range
-  reduction to lose accuracy; minimax polynomials on [0, pi/4] (those of
-  ``kernels.trig``); error <= 1 ulp.
+The logarithm, sine and cosine are hand-made (no libm, no table, no branch, no
+rejection), so the lock-step lanes of ``kernels.lanes`` vectorise them, and in
+float32 a 256-bit AVX2 vector holds eight lanes instead of four:
 
-Every multiply-add in them is an explicit fused multiply-add (``fma``), so the
-generator's rounding is fixed by IEEE arithmetic alone: a scalar caller and a
-vectorised one, with or without the compiler's ``contract`` flag, get the same
-bits.  The variates are N(0, 1) to double precision; |z| <= sqrt(2 ln 2^53) =
-8.57 (the mass beyond is 1e-17).
+* ln u: k + 1 rounded once to float32 (exact below 2^24), its exponent and
+  mantissa by a bit cast, ln m = 2 atanh(f / (2 + f)) by a 3-term polynomial
+  for m in [sqrt(1/2), sqrt(2)), the exponent's part with ln 2 in two pieces;
+* sin, cos of theta: bits 31-30 of the half are the quadrant, bit 29 which half
+  of it, bits 28-5 the angle within that half (24 bits), so there is no range
+  reduction; 3-term polynomials on [0, pi/4] (sine) and 3 terms plus -1/2
+  (cosine).
 
-In crmsim 0.4.2 the polynomials became minimax instead of Taylor series (7, 6
-and 7 terms instead of 10, 7 and 8), so the variates differ from 0.4.1's: 98 %
-of them are bit-identical, the others move by at most 3 ulp.
+The polynomials were fitted to the minimax error with Lawson's reweighted least
+squares against 30-digit mpmath values; rounded to float32 and evaluated in
+float32, the generator's ln, sin and cos stay within about one unit in the last
+place of float32 (tests: against mpmath). The variates are N(0, 1) to single
+precision (relative 6e-8, far below any IMU noise figure's own uncertainty),
+converted exactly to float64; |z| <= sqrt(2 ln 2^32) = 6.66, and the mass of
+N(0, 1) beyond that radius is 2^-32 per pair.
+
+Every multiply-add is an explicit fused multiply-add (``fma32``), so the
+rounding is fixed by IEEE arithmetic alone: a scalar caller and a vectorised
+one, with or without the compiler's ``contract`` flag, get the same bits.
+
+History: up to crmsim 0.4.2 the generator worked in float64 on two words a pair
+(53-bit u and angle); 0.5.0 moved it to float32 on one word a pair, which made
+the normals about half as costly on AVX2 (docs/performance.md). Its variates are
+new ones, not roundings of the old.
 """
-import math
-
 import numpy as np
 
 from .._jit import njit
-from .fp import bits_to_f64, f64_to_bits, fma, small_u64_to_f64
-from .trig import COS_POLY, SIN_POLY
+from .fp import bits_to_f32, f32_to_bits, fma32
 
 STATE_WORDS = 4     # one xoshiro256** stream
-_INV_2_53 = 1.0 / 9007199254740992.0
 
 
 @njit(inline="always")
@@ -69,90 +78,84 @@ def next_u64(s, o=0):
     return r
 
 
-@njit(inline="always")
-def uniform(s, o=0):
-    """Uniform double in [0, 1) with 53 random bits from the stream s[o:o+4]."""
-    return float(next_u64(s, o) >> np.uint64(11)) * _INV_2_53
+_F32 = np.float32
+_ONE = _F32(1.0)
+_TWO = _F32(2.0)
+# ln 2 split so that e * _LN2_HI is exact for |e| <= 2^6 (_LN2_HI has 12 trailing zero bits)
+_LN2_HI = _F32(0.693115234375)
+_LN2_LO = _F32(3.194618329871446e-05)
+_SQRT2 = _F32(1.4142135381698608)
+_F256 = _F32(256.0)
+_MANT_BITS = np.uint32((1 << 23) - 1)
+_EXP_ONE = np.uint32(127 << 23)        # exponent field of [1, 2)
+_EXP_HALF = np.uint32(126 << 23)       # exponent field of [1/2, 1)
+# u = 2^(E - 127 - 32) m: E the exponent field of float32(k + 1), one more when m is halved
+_E_HALVED = _F32(158.0)
+_E_WHOLE = _F32(159.0)
+_LOW8 = np.uint64(255)
+_LOW32 = np.uint64(0xFFFFFFFF)
+# ln m = 2 s (1 + z p(z)), s = f / (2 + f), z = s^2 <= (3 - 2 sqrt 2)^2 = 0.0294, p(z) ~ 1/3 + z/5 + z^2/7;
+# highest power first, for horner
+_LOG_POLY = (_F32(0.14935864508152008), _F32(0.1998877078294754), _F32(0.3333338797092438))
+# sin t = t + t^3 P(t^2) and cos t = 1 + t^2 Q(t^2) on [0, pi/4]; Q ends in -1/2
+_SIN_POLY = (_F32(-0.0001951528392964974), _F32(0.00833216030150652), _F32(-0.16666655242443085))
+_COS_POLY = (_F32(2.44331567955669e-05), _F32(-0.0013887316454201937), _F32(0.04166664555668831),
+             _F32(-0.5))
+_PI4_2_24 = _F32(4.6813379839250047e-08)   # (pi / 4) 2^-24, rounded to float32
+_F24 = np.uint64((1 << 24) - 1)
+_TWO24 = np.uint64(1 << 24)
 
 
-# ln 2 split so that k * LN2_HI is exact for |k| < 2^11 (fdlibm's split)
-_LN2_HI = 6.93147180369123816490e-01
-_LN2_LO = 1.90821492927058770002e-10
-_SQRT2 = 1.4142135623730951
-_MANT_BITS = np.uint64((1 << 52) - 1)
-_EXP_ONE = np.uint64(1023 << 52)       # exponent field of [1, 2)
-_EXP_HALF = np.uint64(1022 << 52)      # exponent field of [1/2, 1)
-_TWO21 = 2097152.0
-_LOW21 = np.uint64((1 << 21) - 1)
-# ln m = 2 atanh(s) = 2 s + 2 s z p(z), z = s^2 <= (3 - 2 sqrt 2)^2 = 0.0294: p(z) ~ 1/3 + z/5 + z^2/7 + ...,
-# here fdlibm's minimax polynomial for that range (its Lg1..Lg7, halved: they approximate 2 z p(z)), whose
-# error is below 2^-58 of ln m; highest power first, for horner
-_LOG_POLY = tuple(0.5 * c for c in (1.479819860511658591e-01, 1.531383769920937332e-01, 1.818357216161805012e-01,
-                                    2.222219843214978396e-01, 2.857142874366239149e-01, 3.999999999940941908e-01,
-                                    6.666666666666735130e-01))
-
-
-# horner, neg_log_unit, sincos_turn and normal_pair_from_words are plain njit functions, not numba-inlined:
-# LLVM still inlines them where they are called (the lane loop vectorises as before), while numba-level
-# inlining typed their bodies again at every call site and made the generator most of the lane kernel's
-# compile time
+# horner, neg_log_unit, sincos_turn and normal_pair_from_halves are plain njit functions, not numba-inlined:
+# LLVM still inlines them where they are called (the lane loop vectorises), while numba-level inlining
+# would type their bodies again at every call site and lengthen the lane kernel's compile
 @njit
 def horner(x, coeffs):
-    """sum coeffs[i] x^(n-1-i) by Horner's rule in fused multiply-adds (coeffs: a constant tuple)."""
+    """sum coeffs[i] x^(n-1-i) by Horner's rule in float32 fused multiply-adds (coeffs: a constant tuple)."""
     p = coeffs[0]
     for i in range(1, len(coeffs)):
-        p = fma(x, p, coeffs[i])
+        p = fma32(x, p, coeffs[i])
     return p
 
 
 @njit
-def neg_log_unit(w):
-    """-ln(u) for u = ((w >> 11) + 1) 2^-53 in (0, 1] (w: a uint64 word)."""
-    # k = (w >> 11) + 1, an integer <= 2^53, as a double: its two parts below 2^52 converted by bits and
-    # joined in one exact fused multiply-add (the sum is an integer <= 2^53, representable)
-    k = fma(small_u64_to_f64(w >> np.uint64(32)), _TWO21,
-            small_u64_to_f64((w >> np.uint64(11)) & _LOW21) + 1.0)
-    b = f64_to_bits(k)
+def neg_log_unit(k):
+    """-ln(u) in float32 for u = float32(k + 1) 2^-32 in (0, 1] (k: an integer 0 <= k < 2^32, as uint64)."""
+    # k + 1 rounded once: its upper 24 bits and its lower 8 plus one, both exact in float32, in one fma
+    upper = np.float32(np.int32(k >> np.uint64(8)))
+    lower = np.float32(np.int32(k & _LOW8)) + _ONE
+    kf = fma32(upper, _F256, lower)
+    b = f32_to_bits(kf)
     mant = b & _MANT_BITS
-    m = bits_to_f64(mant | _EXP_ONE)                       # u = 2^e m, m in [1, 2)
+    m = bits_to_f32(mant | _EXP_ONE)                       # float32(k + 1) = 2^E m, m in [1, 2)
     big = m > _SQRT2
-    m = bits_to_f64(mant | _EXP_HALF) if big else m        # m in [sqrt(1/2), sqrt(2))
-    f = m - 1.0                                            # exact (Sterbenz)
-    # e = (exponent field of k) - 1023 - 53 (+ 1 when m was halved), all small integers: exact
-    ef = small_u64_to_f64(b >> np.uint64(52)) - (1075.0 if big else 1076.0)
-    s = f / (2.0 + f)
+    m = bits_to_f32(mant | _EXP_HALF) if big else m        # m in [sqrt(1/2), sqrt(2))
+    f = m - _ONE                                           # exact (Sterbenz)
+    ef = np.float32(np.int32(b >> np.uint32(23))) - (_E_HALVED if big else _E_WHOLE)
+    s = f / (_TWO + f)
     z = s * s
     p = horner(z, _LOG_POLY)
-    two_s = 2.0 * s
-    ln_m = fma(two_s * z, p, two_s)
-    return -fma(ef, _LN2_HI, fma(ef, _LN2_LO, ln_m))
-
-
-_PI4_2_50 = (math.pi / 4.0) * 2.0 ** -50
-_F50 = np.uint64((1 << 50) - 1)
-_TWO50 = np.uint64(1 << 50)
-# (sin t / t - 1) / t^2 and (cos t - 1) / t^2 in t^2 on [0, pi/4], highest power first: the minimax
-# polynomials of kernels.trig (fdlibm's), the second with its constant term -1/2 appended
-_SIN = SIN_POLY
-_COS = COS_POLY + (-0.5,)
+    two_s = _TWO * s
+    ln_m = fma32(two_s * z, p, two_s)
+    return -fma32(ef, _LN2_HI, fma32(ef, _LN2_LO, ln_m))
 
 
 @njit
-def sincos_turn(w):
-    """(sin, cos) of theta = 2 pi (w >> 11) 2^-53 (w: a uint64 word).
+def sincos_turn(a):
+    """(sin, cos) in float32 of theta = 2 pi (a >> 5) 2^-27 (a: an integer 0 <= a < 2^32, as uint64).
 
-    Bits 63-62: quadrant; bit 61: which half of it; bits 60-11: the angle within
-    the half (50 bits).  In the upper half the angle is measured from the
+    Bits 31-30: quadrant; bit 29: which half of it; bits 28-5: the angle within
+    the half (24 bits).  In the upper half the angle is measured from the
     quadrant's end (exact integer complement) and sine and cosine swap.
     """
-    quadrant = w >> np.uint64(62)
-    upper = (w >> np.uint64(61)) & np.uint64(1)
-    frac = (w >> np.uint64(11)) & _F50
-    frac = (_TWO50 - frac) if upper else frac
-    t = small_u64_to_f64(frac) * _PI4_2_50                 # [0, pi/4] (frac <= 2^50: exact)
+    quadrant = a >> np.uint64(30)
+    upper = (a >> np.uint64(29)) & np.uint64(1)
+    frac = (a >> np.uint64(5)) & _F24
+    frac = (_TWO24 - frac) if upper else frac
+    t = np.float32(np.int32(frac)) * _PI4_2_24             # [0, pi/4] (frac <= 2^24: exact)
     t2 = t * t
-    sin_t = fma(t * t2, horner(t2, _SIN), t)
-    cos_t = fma(t2, horner(t2, _COS), 1.0)
+    sin_t = fma32(t * t2, horner(t2, _SIN_POLY), t)
+    cos_t = fma32(t2, horner(t2, _COS_POLY), _ONE)
     s = cos_t if upper else sin_t                          # angle within the quadrant
     c = sin_t if upper else cos_t
     odd = quadrant & np.uint64(1)
@@ -163,25 +166,34 @@ def sincos_turn(w):
 
 
 @njit
-def normal_pair_from_words(w1, w2):
-    """Two independent N(0, 1) from two uint64 words (Box-Muller, see the module docstring)."""
-    r = math.sqrt(2.0 * neg_log_unit(w1))
-    s, c = sincos_turn(w2)
+def normal_pair_from_halves(k, a):
+    """(r cos theta, r sin theta) in float32 from a word's upper half k and lower half a (both as uint64)."""
+    r = np.sqrt(_TWO * neg_log_unit(k))
+    s, c = sincos_turn(a)
     return r * c, r * s
+
+
+@njit
+def normal_pair_from_word(w):
+    """Two independent N(0, 1), as float64, from one uint64 word (Box-Muller, see the module docstring)."""
+    zc, zs = normal_pair_from_halves(w >> np.uint64(32), w & _LOW32)
+    return np.float64(zc), np.float64(zs)
 
 
 @njit(inline="always")
 def normal_pair(s):
-    """The next two N(0, 1) variates of the stream s (uint64[4], advanced by two words)."""
-    w1 = next_u64(s)
-    w2 = next_u64(s)
-    return normal_pair_from_words(w1, w2)
+    """The next two N(0, 1) variates of the stream s (uint64[4], advanced by one word)."""
+    return normal_pair_from_word(next_u64(s))
 
 
 @njit
 def fill_normals(s, out, n):
-    """out[0:n] = independent N(0, 1) variates, in pairs (an odd n drops the last pair's second)."""
-    for i in range(0, n - 1, 2):
-        out[i], out[i + 1] = normal_pair(s)
-    if n % 2 == 1:
-        out[n - 1] = normal_pair(s)[0]
+    """out[0:n] = the next n N(0, 1) of the stream s, in groups of six from three words (the three
+    cosine variates, then the three sine ones); a last partial group draws its three words whole."""
+    for g in range(0, n, 6):
+        z0c, z0s = normal_pair_from_word(next_u64(s))
+        z1c, z1s = normal_pair_from_word(next_u64(s))
+        z2c, z2s = normal_pair_from_word(next_u64(s))
+        group = (z0c, z1c, z2c, z0s, z1s, z2s)
+        for m in range(min(6, n - g)):
+            out[g + m] = group[m]
