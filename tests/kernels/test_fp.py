@@ -45,25 +45,6 @@ def test_fma_rounds_once():
 
 
 @numba.njit
-def _small(x):
-    out = np.empty(x.shape[0])
-    for i in range(x.shape[0]):
-        out[i] = fp.small_u64_to_f64(x[i])
-    return out
-
-
-def test_small_integer_conversion_by_bits_equals_a_conversion():
-    # every integer below 2^52 converts exactly; the edges and a random spread of magnitudes
-    r = np.random.default_rng(3)
-    x = np.concatenate([np.array([0, 1, 2, 2 ** 21 - 1, 2 ** 50, 2 ** 52 - 2, 2 ** 52 - 1], dtype=np.uint64),
-                        r.integers(0, 2 ** 52, 3000, dtype=np.uint64),
-                        np.uint64(1) << r.integers(0, 52, 300).astype(np.uint64)])
-    got = _small(x)
-    np.testing.assert_array_equal(got, x.astype(np.float64))
-    assert all(int(g) == int(v) for g, v in zip(got, x))
-
-
-@numba.njit
 def _bits32(x):
     out_bits = np.empty(x.shape[0], dtype=np.uint32)
     back = np.empty(x.shape[0], dtype=np.float32)

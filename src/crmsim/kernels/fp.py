@@ -41,26 +41,6 @@ def fma(typingctx, a, b, c):
     return sig, codegen
 
 
-_TWO52_BITS = 0x4330000000000000   # the bits of 2^52: a double whose last mantissa bit is worth 1
-_TWO52 = 4503599627370496.0
-
-
-@intrinsic
-def small_u64_to_f64(typingctx, x):
-    """float(x) for an integer 0 <= x < 2^52, exactly, by bits: (2^52 with x as its mantissa) - 2^52.
-
-    The same value as a conversion, but an OR and a subtraction, both of
-    which vectorise on AVX2 (x86 has no packed 64-bit integer to double
-    conversion before AVX-512, so a converted lane loop goes scalar).
-    """
-    sig = types.float64(types.uint64)
-
-    def codegen(context, builder, signature, args):
-        biased = builder.or_(args[0], ir.Constant(ir.IntType(64), _TWO52_BITS))
-        return builder.fsub(builder.bitcast(biased, ir.DoubleType()), ir.Constant(ir.DoubleType(), _TWO52))
-    return sig, codegen
-
-
 # single precision, for the noise generator's arithmetic on eight lanes of a 256-bit vector
 @intrinsic
 def f32_to_bits(typingctx, x):
