@@ -67,16 +67,18 @@ def _xoshiro256starstar_reference(state, n):
     return out
 
 
-def test_words_are_xoshiro256starstar():
-    @numba.njit
-    def words(s, n):
-        out = np.empty(n, np.uint64)
-        for i in range(n):
-            out[i] = rng.next_u64(s)
-        return out
+@numba.njit
+def _words(s, n):
+    """The next n words of the stream s (advanced)."""
+    out = np.empty(n, np.uint64)
+    for i in range(n):
+        out[i] = rng.next_u64(s)
+    return out
 
+
+def test_words_are_xoshiro256starstar():
     seed = noise_seed(5, 9)
-    assert [int(w) for w in words(seed.copy(), 2000)] == _xoshiro256starstar_reference(seed, 2000)
+    assert [int(w) for w in _words(seed.copy(), 2000)] == _xoshiro256starstar_reference(seed, 2000)
 
 
 def test_same_seed_same_stream_and_different_seeds_differ():
@@ -169,15 +171,7 @@ def test_stream_advances_three_words_per_six_normals_and_partial_groups():
 def test_a_group_is_the_cosines_then_the_sines_of_its_three_words():
     # Box-Muller by numpy's own log, sqrt, sin and cos on the same u and angle: agreement to float32
     s = noise_seed(11, 4)
-
-    @numba.njit
-    def words(s, n):
-        out = np.empty(n, np.uint64)
-        for i in range(n):
-            out[i] = rng.next_u64(s)
-        return out
-
-    w = words(s.copy(), 3000)
+    w = _words(s.copy(), 3000)
     x = np.empty(1998)                           # 333 groups: 999 words
     fill_normals(s.copy(), x, x.size)
     k = (w >> np.uint64(32)).astype(np.float64)

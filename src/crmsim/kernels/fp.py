@@ -11,62 +11,37 @@ from numba.core import types
 from numba.extending import intrinsic
 
 
-@intrinsic
-def f64_to_bits(typingctx, x):
-    """The IEEE-754 bits of a float64, as uint64 (a bit cast: vectorises, unlike a memory view)."""
-    sig = types.uint64(types.float64)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.IntType(64))
-    return sig, codegen
-
-
-@intrinsic
-def bits_to_f64(typingctx, x):
-    """The float64 with the given IEEE-754 bits (uint64)."""
-    sig = types.float64(types.uint64)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.DoubleType())
-    return sig, codegen
+def _bit_cast(name, from_type, to_type, to_ir, doc):
+    """An intrinsic reinterpreting the bits of a from_type value as to_type (an LLVM ``bitcast``)."""
+    def cast(typingctx, x):
+        def codegen(context, builder, signature, args):
+            return builder.bitcast(args[0], to_ir)
+        return to_type(from_type), codegen
+    cast.__name__ = cast.__qualname__ = name
+    cast.__doc__ = doc
+    return intrinsic(cast)
 
 
-@intrinsic
-def fma(typingctx, a, b, c):
-    """a * b + c rounded once (llvm.fma: a hardware FMA where there is one, else an exact library call)."""
-    sig = types.float64(types.float64, types.float64, types.float64)
+def _fused_multiply_add(name, fp_type, doc):
+    """An intrinsic a * b + c on fp_type values, rounded once (``llvm.fma``)."""
+    def fused(typingctx, a, b, c):
+        def codegen(context, builder, signature, args):
+            return builder.fma(args[0], args[1], args[2])
+        return fp_type(fp_type, fp_type, fp_type), codegen
+    fused.__name__ = fused.__qualname__ = name
+    fused.__doc__ = doc
+    return intrinsic(fused)
 
-    def codegen(context, builder, signature, args):
-        return builder.fma(args[0], args[1], args[2])
-    return sig, codegen
 
-
+f64_to_bits = _bit_cast("f64_to_bits", types.float64, types.uint64, ir.IntType(64),
+                        "The IEEE-754 bits of a float64, as uint64 (a bit cast: vectorises, unlike a memory view).")
+bits_to_f64 = _bit_cast("bits_to_f64", types.uint64, types.float64, ir.DoubleType(),
+                        "The float64 with the given IEEE-754 bits (uint64).")
+fma = _fused_multiply_add("fma", types.float64, "a * b + c rounded once (llvm.fma: a hardware FMA where there is "
+                          "one, else an exact library call).")
 # single precision, for the noise generator's arithmetic on eight lanes of a 256-bit vector
-@intrinsic
-def f32_to_bits(typingctx, x):
-    """The IEEE-754 bits of a float32, as uint32 (a bit cast)."""
-    sig = types.uint32(types.float32)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.IntType(32))
-    return sig, codegen
-
-
-@intrinsic
-def bits_to_f32(typingctx, x):
-    """The float32 with the given IEEE-754 bits (uint32)."""
-    sig = types.float32(types.uint32)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.FloatType())
-    return sig, codegen
-
-
-@intrinsic
-def fma32(typingctx, a, b, c):
-    """a * b + c in float32, rounded once (llvm.fma.f32)."""
-    sig = types.float32(types.float32, types.float32, types.float32)
-
-    def codegen(context, builder, signature, args):
-        return builder.fma(args[0], args[1], args[2])
-    return sig, codegen
+f32_to_bits = _bit_cast("f32_to_bits", types.float32, types.uint32, ir.IntType(32),
+                        "The IEEE-754 bits of a float32, as uint32 (a bit cast).")
+bits_to_f32 = _bit_cast("bits_to_f32", types.uint32, types.float32, ir.FloatType(),
+                        "The float32 with the given IEEE-754 bits (uint32).")
+fma32 = _fused_multiply_add("fma32", types.float32, "a * b + c in float32, rounded once (llvm.fma.f32).")
