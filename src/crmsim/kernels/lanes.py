@@ -190,7 +190,7 @@ def load9(W, row, j):
             W[(row + 8) * L + j])
 
 
-@njit(inline="always")
+@njit
 def _three_words(s0, s1, s2, s3):
     """Three xoshiro256** steps from the state (s0..s3): (w0, w1, w2, s0, s1, s2, s3)."""
     w0, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)

@@ -52,12 +52,14 @@ from .fp import bits_to_f32, f32_to_bits, fma32
 STATE_WORDS = 4     # one xoshiro256** stream
 
 
-@njit(inline="always")
+# the stream's step is a plain njit function like the arithmetic below: LLVM inlines it, and numba-level
+# inlining would type its body again at each of the lane kernel's call sites
+@njit
 def _rotl(x, k):
     return (x << np.uint64(k)) | (x >> np.uint64(64 - k))
 
 
-@njit(inline="always")
+@njit
 def xoshiro_step(s0, s1, s2, s3):
     """One xoshiro256** step on a state held in four scalars: (64 random bits, new s0..s3)."""
     result = _rotl(s1 * np.uint64(5), 7) * np.uint64(9)
