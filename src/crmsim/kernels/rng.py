@@ -40,8 +40,8 @@ rounding is fixed by IEEE arithmetic alone: a scalar caller and a vectorised
 one, with or without the compiler's ``contract`` flag, get the same bits.
 
 History: up to crmsim 0.4.2 the generator worked in float64 on two words a pair
-(53-bit u and angle); 0.5.0 moved it to float32 on one word a pair, which made
-the normals about half as costly on AVX2 (docs/performance.md). Its variates are
+(53-bit u and angle); 0.5.0 moved it to float32 on one word a pair, which cut
+the normals' cost on AVX2 to about 0.6 (docs/performance.md). Its variates are
 new ones, not roundings of the old.
 """
 import numpy as np
