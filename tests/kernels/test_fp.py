@@ -70,8 +70,7 @@ def test_single_precision_bit_casts_are_numpys_views():
 
 
 def test_single_precision_fma_rounds_once():
-    # a * b of two float32 is exact in float64, so the exact sum as a Fraction, rounded to float32 once
-    # (float32's own rounding of the exact double when the double holds it, else through Fraction)
+    # the exact a * b + c as a Fraction, rounded once to the nearest float32 (_round_to_f32) is the reference
     r = np.random.default_rng(4)
     a = r.uniform(-1, 1, 2000).astype(np.float32)
     b = r.uniform(-1, 1, 2000).astype(np.float32)

@@ -20,7 +20,8 @@ vectorisable:
   generator;
 * everything the lane loops read or write lives in one buffer (and a uint64
   view of it): the compiler proves the rows independent and needs no runtime
-  alias checks;
+  alias checks; the one exception is the generator's float32 scratch
+  (``_make_group``), an array of its own, checked at run time;
 * divergence: a stopped lane is masked (its statistics freeze), not branched
   around.
 

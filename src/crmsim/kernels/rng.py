@@ -44,6 +44,8 @@ History: up to crmsim 0.4.2 the generator worked in float64 on two words a pair
 the normals' cost on AVX2 to about 0.6 (docs/performance.md). Its variates are
 new ones, not roundings of the old.
 """
+import math
+
 import numpy as np
 
 from .._jit import njit
@@ -83,10 +85,11 @@ def next_u64(s, o=0):
 _F32 = np.float32
 _ONE = _F32(1.0)
 _TWO = _F32(2.0)
-# ln 2 split so that e * _LN2_HI is exact for |e| <= 2^6 (_LN2_HI has 12 trailing zero bits)
-_LN2_HI = _F32(0.693115234375)
-_LN2_LO = _F32(3.194618329871446e-05)
-_SQRT2 = _F32(1.4142135381698608)
+# ln 2 split so that e * _LN2_HI is exact for |e| <= 2^6: _LN2_HI is float32(ln 2) with its last 12 mantissa
+# bits cleared
+_LN2_HI = (np.array([_F32(math.log(2.0))]).view(np.uint32) & np.uint32(0xFFFFF000)).view(np.float32)[0]
+_LN2_LO = _F32(math.log(2.0) - float(_LN2_HI))
+_SQRT2 = _F32(math.sqrt(2.0))
 _F256 = _F32(256.0)
 _MANT_BITS = np.uint32((1 << 23) - 1)
 _EXP_ONE = np.uint32(127 << 23)        # exponent field of [1, 2)
@@ -103,7 +106,7 @@ _LOG_POLY = (_F32(0.14935864508152008), _F32(0.1998877078294754), _F32(0.3333338
 _SIN_POLY = (_F32(-0.0001951528392964974), _F32(0.00833216030150652), _F32(-0.16666655242443085))
 _COS_POLY = (_F32(2.44331567955669e-05), _F32(-0.0013887316454201937), _F32(0.04166664555668831),
              _F32(-0.5))
-_PI4_2_24 = _F32(4.6813379839250047e-08)   # (pi / 4) 2^-24, rounded to float32
+_PI4_2_24 = _F32(math.pi / 4.0 * 2.0 ** -24)
 _F24 = np.uint64((1 << 24) - 1)
 _TWO24 = np.uint64(1 << 24)
 
@@ -193,9 +196,9 @@ def fill_normals(s, out, n):
     """out[0:n] = the next n N(0, 1) of the stream s, in groups of six from three words (the three
     cosine variates, then the three sine ones); a last partial group draws its three words whole."""
     for g in range(0, n, 6):
-        z0c, z0s = normal_pair_from_word(next_u64(s))
-        z1c, z1s = normal_pair_from_word(next_u64(s))
-        z2c, z2s = normal_pair_from_word(next_u64(s))
+        z0c, z0s = normal_pair(s)
+        z1c, z1s = normal_pair(s)
+        z2c, z2s = normal_pair(s)
         group = (z0c, z1c, z2c, z0s, z1s, z2s)
         for m in range(min(6, n - g)):
             out[g + m] = group[m]
