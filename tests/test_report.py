@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import re
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -261,6 +262,31 @@ def test_figures_render_without_warnings(built):
         png, pdf = (p for p in f["files"])
         assert png.endswith(".png") and pdf.endswith(".pdf")
 
+
+def test_figures_drawn_side_by_side_are_the_same_files_in_plan_order(built, tables, studies, tmp_path):
+    # three kinds, the first and last of the plan among them: each figure must depend on its spec and
+    # the data only, not on what the process drew before it
+    plan = built["plan"]
+    picked = [plan[0]] + [f for f in plan[1:-1] if f["kind"] != plan[0]["kind"]][:1] + [plan[-1]]
+    done = report.write_figures(picked, tmp_path, studies, timeseries=synthetic_timeseries(studies["paper_schemes"]),
+                                bootstrap=tables["bootstrap"], theory=tables["theory_vs_simulation"],
+                                seed=CONFIG["seed"], processes=2)
+    assert [d["stem"] for d in done] == [f["stem"] for f in picked]
+    for d in done:
+        assert d["warnings"] == []
+        for f in d["files"]:
+            assert Path(f).read_bytes() == (built["dir"] / "figures" / Path(f).name).read_bytes(), f
+
+
+def test_figure_processes_one_per_figure_at_most_and_one_without_fork(monkeypatch):
+    import multiprocessing
+
+    from crmsim.report.figures import figure_processes
+
+    assert figure_processes(8, 3) == 3
+    assert figure_processes(0, 3) == 1
+    monkeypatch.setattr(multiprocessing, "get_all_start_methods", lambda: ["spawn"])
+    assert figure_processes(2, 9) == 1
 
 def test_captions_state_the_numbers(built, tables):
     html = built["html"]

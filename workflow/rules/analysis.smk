@@ -42,6 +42,7 @@ rule figures:
         "logs/benchmarks/figures.tsv"
     conda:
         "../envs/crmsim.yaml"
+    threads: 2  # figures drawn side by side (crmsim.report.write_figures)
     resources:
         mem_mb=4000,
     params:

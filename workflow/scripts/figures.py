@@ -17,7 +17,8 @@ with open(snakemake.log[0], "w") as log:
     outdir = Path(snakemake.output.pdf[0]).parent if snakemake.output.pdf else Path(".")
     done = report.write_figures(params["figures"], outdir, runs, timeseries=timeseries,
                                 bootstrap=tables["bootstrap"], theory=tables["theory"],
-                                n_resamples=params["n_resamples"], seed=params["seed"])
+                                n_resamples=params["n_resamples"], seed=params["seed"],
+                                processes=snakemake.threads)
     n_warnings = 0
     for f in done:
         print(f"{f['stem']}: {f['seconds']:.2f} s, {len(f['warnings'])} warnings", file=log)
