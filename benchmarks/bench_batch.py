@@ -16,6 +16,7 @@ import sys
 import tempfile
 import textwrap
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -142,14 +143,23 @@ def main():
                                {d!r} + "/runs.parquet", {d!r} + "/ts.parquet", threads=1)
             process.freeze_heap()
         """)
-        subprocess.run([sys.executable, "-c", code], check=True)  # warm the cache
-        over = []
-        for _ in range(5):
-            a = time.perf_counter()
-            subprocess.run([sys.executable, "-c", code], check=True)
-            over.append(time.perf_counter() - a)
+        # what any process pays that runs one numba function from its cache: numba's import and the
+        # initialisation of its compiler context, which a cache hit performs too (it imports scipy.linalg
+        # where scipy is installed); the floor under the per-chunk figure
+        floor_module = Path(d) / "floor_kernel.py"
+        floor_module.write_text("import numba\n\n\n@numba.njit(cache=True)\ndef one(x):\n    return x + 1.0\n")
+        floor_code = f"import sys; sys.path.insert(0, {d!r}); import floor_kernel; floor_kernel.one(1.0)"
+        for c in (code, floor_code):
+            subprocess.run([sys.executable, "-c", c], check=True)  # warm the caches
+        over, floor = [], []
+        for _ in range(5):              # interleaved: a drift of the machine's speed hits both alike
+            for c, ts in ((code, over), (floor_code, floor)):
+                a = time.perf_counter()
+                subprocess.run([sys.executable, "-c", c], check=True)
+                ts.append(time.perf_counter() - a)
     print(f"per-chunk process overhead (imports, cached JIT load, one tiny chunk, Parquet write, exit): "
-          f"{statistics.median(over):.2f} s median of 5")
+          f"{statistics.median(over):.2f} s median of 5; numba's own floor (import, one cached function "
+          f"called, exit): {statistics.median(floor):.2f} s")
 
 
 if __name__ == "__main__":
