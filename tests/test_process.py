@@ -1,6 +1,11 @@
-"""crmsim.process: freezing the heap keeps objects alive then, and only those, out of collections."""
+"""crmsim.process: freezing the heap keeps objects alive then, and only those, out of collections;
+forked_map gives the plain loop's results in its order."""
 import gc
+import multiprocessing
+import os
 import weakref
+
+import pytest
 
 from crmsim import process
 
@@ -30,3 +35,28 @@ def test_freeze_heap_keeps_earlier_cycles_and_collects_later_ones():
         gc.unfreeze()                    # give the rest of the test session its collector back
         gc.collect()
     assert early() is None
+
+
+def test_forked_map_returns_the_loops_results_in_order_from_other_processes():
+    data = {"scale": 3}                          # reached through the closure: inherited, never pickled
+    out = process.forked_map(lambda i: (i * data["scale"], os.getpid()), 7, processes=2)
+    assert [v for v, _ in out] == [3 * i for i in range(7)]
+    assert os.getpid() not in {pid for _, pid in out}
+    assert process.forked_map(lambda i: (i, os.getpid()), 3) == [(i, os.getpid()) for i in range(3)]
+
+
+def test_forked_map_raises_a_tasks_error():
+    def task(i):
+        if i == 2:
+            raise ValueError("item 2 is bad")
+        return i
+
+    with pytest.raises(ValueError, match="item 2 is bad"):
+        process.forked_map(task, 4, processes=2)
+
+
+def test_fork_processes_one_per_item_at_most_and_one_without_fork(monkeypatch):
+    assert process.fork_processes(8, 3) == 3
+    assert process.fork_processes(0, 3) == 1
+    monkeypatch.setattr(multiprocessing, "get_all_start_methods", lambda: ["spawn"])
+    assert process.fork_processes(2, 9) == 1

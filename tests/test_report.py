@@ -278,16 +278,6 @@ def test_figures_drawn_side_by_side_are_the_same_files_in_plan_order(built, tabl
             assert Path(f).read_bytes() == (built["dir"] / "figures" / Path(f).name).read_bytes(), f
 
 
-def test_figure_processes_one_per_figure_at_most_and_one_without_fork(monkeypatch):
-    import multiprocessing
-
-    from crmsim.report.figures import figure_processes
-
-    assert figure_processes(8, 3) == 3
-    assert figure_processes(0, 3) == 1
-    monkeypatch.setattr(multiprocessing, "get_all_start_methods", lambda: ["spawn"])
-    assert figure_processes(2, 9) == 1
-
 def test_captions_state_the_numbers(built, tables):
     html = built["html"]
     b = tables["bootstrap"]

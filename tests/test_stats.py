@@ -399,3 +399,16 @@ def test_one_home_for_the_measures():
     assert schema["items"]["enum"] == list(metrics.MEASURES)
     assert list(pipeline.SUMMARY_MEASURES) == ["ph_final_m", "abs_pU_final_m", "abs_roll_maxabs_deg",
                                                "abs_pitch_maxabs_deg", "abs_yaw_maxabs_deg", "v3_final_mps"]
+
+
+def test_bootstrap_and_verdicts_in_forked_processes_are_the_same_tables():
+    # several groups (two trajectories x two rates) so that the groups really are split between processes
+    runs = synthetic_runs(PLANTED, n_draws=25, trajectories=("stationary", "ballistic"), rates=(30.0, 60.0), seed=5)
+    one = stats.bootstrap_medians(runs, seed=3)
+    two = stats.bootstrap_medians(runs, seed=3, processes=2)
+    pd.testing.assert_frame_equal(one, two, check_exact=True)
+    assert one["trajectory"].nunique() == 2 and one["omega_r1_dps"].nunique() == 2
+    v_one = stats.verdicts(runs)
+    v_two = stats.verdicts(runs, processes=2)
+    pd.testing.assert_frame_equal(v_one, v_two, check_exact=True)
+    assert set(v_one["verdict"]) - {"n/a"}        # judged rows, not only placeholders

@@ -1,4 +1,5 @@
-"""Process-level settings for crmsim's short-lived worker processes (a workflow chunk job, the CLI).
+"""Process-level settings for crmsim's short-lived worker processes (a workflow chunk job, the CLI),
+and :func:`forked_map`, which spreads independent pieces of one job over forked processes.
 
 A chunk job imports pandas, pyarrow and numba and loads the compiled kernels:
 a heap of some hundred thousand long-lived container objects.  CPython's
@@ -15,6 +16,9 @@ a long-lived session.
 from __future__ import annotations
 
 import gc
+import multiprocessing
+import sys
+from typing import Callable
 
 
 def freeze_heap() -> None:
@@ -26,3 +30,43 @@ def freeze_heap() -> None:
     collection over the heap is the very cost this avoids.)
     """
     gc.freeze()
+
+
+def fork_processes(requested: int, n_items: int) -> int:
+    """How many processes :func:`forked_map` uses: at most one per item, and 1 where processes cannot be
+    forked (other than on Linux, a forked process that touches the GUI or Objective-C runtimes may crash)."""
+    if not sys.platform.startswith("linux") or "fork" not in multiprocessing.get_all_start_methods():
+        return 1
+    return max(1, min(int(requested), int(n_items)))
+
+
+# The task of the running forked_map: set just before its workers are forked, so that they inherit it and
+# everything it refers to (a study's runs tables: tens of MB) instead of receiving a pickled copy each
+_FORKED_TASK: Callable[[int], object] | None = None
+
+
+def _run_forked(i: int):
+    return _FORKED_TASK(i)
+
+
+def forked_map(task: Callable[[int], object], n_items: int, processes: int = 1) -> list:
+    """``[task(0), ..., task(n_items - 1)]``, computed in up to ``processes`` forked processes.
+
+    For pieces of work that depend only on their index and on data already in memory (each figure of a
+    report, each group's bootstrap): the results, and their order, are those of the plain loop, which is
+    what runs where :func:`fork_processes` gives 1.  Only the index goes to a worker and only the result
+    comes back (pickled).  Not re-entrant: inside a task, call it with ``processes=1``.  Fork only a
+    process that runs no threads of its own at that moment (numba's parallel kernels have finished).
+    """
+    global _FORKED_TASK
+    n = fork_processes(processes, n_items)
+    if n == 1:
+        return [task(i) for i in range(n_items)]
+    from concurrent.futures import ProcessPoolExecutor
+
+    _FORKED_TASK = task
+    try:
+        with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork")) as pool:
+            return list(pool.map(_run_forked, range(n_items)))
+    finally:
+        _FORKED_TASK = None

@@ -20,6 +20,7 @@ rule stats:
         "logs/benchmarks/stats.tsv"
     conda:
         "../envs/crmsim.yaml"
+    threads: 2  # bootstrap groups resampled side by side (crmsim.stats.bootstrap_medians)
     resources:
         mem_mb=4000,
     params:

@@ -10,7 +10,7 @@ with open(snakemake.log[0], "w") as log:
     runs = {study: results.load(path) for study, path in snakemake.input.items()}
     tables = report.analyse_studies(runs, params["config"], alpha=params["alpha"],
                                     n_resamples=params["n_resamples"], seed=params["seed"],
-                                    min_rate_dps=params["min_rate_dps"])
+                                    min_rate_dps=params["min_rate_dps"], processes=snakemake.threads)
     for name, path in snakemake.output.items():
         stats.write_parquet(tables[name], path)
         print(f"{name}: {len(tables[name])} rows -> {path}", file=log)

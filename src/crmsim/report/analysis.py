@@ -87,19 +87,22 @@ def _concat(frames: list[pd.DataFrame]) -> pd.DataFrame:
 def k_statistics(runs: pd.DataFrame, *, group_by: Sequence[str] = stats.GROUP_KEYS, measures=None,
                  alpha: float = stats.ALPHA, n_resamples: int = stats.MIN_RESAMPLES,
                  seed: int = 0, settings: VerdictSettings | None = None,
-                 max_draws: int | None = None, looks: Looks | None = None) -> dict[str, pd.DataFrame]:
+                 max_draws: int | None = None, looks: Looks | None = None,
+                 processes: int = 1) -> dict[str, pd.DataFrame]:
     """K comparison of one set of runs: Friedman, Wilcoxon-Holm vs best, paired bootstrap, K verdicts.
 
     group_by: the group columns (K is the treatment).  The verdicts (crmsim.verdicts, at
     ``settings``; ``max_draws`` the study's draw budget, ``looks`` its rounds if
     sequential) keep the two K claims only (the rate claim is judged on the same-K study).
+    processes: of the verdicts and the bootstrap (crmsim.stats.verdicts, bootstrap_medians).
     """
     group_by = list(group_by)
     with stats.reuse_blocks():
         verdicts = stats.verdicts(runs, measures, settings=settings, group_by=group_by, max_draws=max_draws,
-                                  looks=looks)
+                                  looks=looks, processes=processes)
         verdicts = verdicts[verdicts["claim"] != "rate_above_20dps_hardly_matters"].reset_index(drop=True)
-        boot = stats.bootstrap_medians(runs, measures, group_by=group_by, n_resamples=n_resamples, seed=seed)
+        boot = stats.bootstrap_medians(runs, measures, group_by=group_by, n_resamples=n_resamples, seed=seed,
+                                       processes=processes)
         boot.insert(0, "treatment", "K")
         return {
             "friedman": stats.friedman_tests(runs, measures, group_by=group_by),
@@ -112,12 +115,15 @@ def k_statistics(runs: pd.DataFrame, *, group_by: Sequence[str] = stats.GROUP_KE
 def rate_statistics(runs: pd.DataFrame, *, measures=None, alpha: float = stats.ALPHA,
                     n_resamples: int = stats.MIN_RESAMPLES, seed: int = 0,
                     min_rate_dps: float = 20.0, settings: VerdictSettings | None = None,
-                    max_draws: int | None = None, looks: Looks | None = None) -> dict[str, pd.DataFrame]:
-    """Same-K rate study: rate tests (omega_r1 >= min_rate_dps, deg/s), bootstrap over every rate, rate verdicts."""
-    verdicts = stats.verdicts(runs, measures, settings=settings, max_draws=max_draws, looks=looks)
+                    max_draws: int | None = None, looks: Looks | None = None,
+                    processes: int = 1) -> dict[str, pd.DataFrame]:
+    """Same-K rate study: rate tests (omega_r1 >= min_rate_dps, deg/s), bootstrap over every rate, rate verdicts
+    (processes: of the verdicts and the bootstrap)."""
+    verdicts = stats.verdicts(runs, measures, settings=settings, max_draws=max_draws, looks=looks,
+                              processes=processes)
     verdicts = verdicts[verdicts["claim"] == "rate_above_20dps_hardly_matters"].reset_index(drop=True)
     boot = stats.bootstrap_medians(runs, measures, treatment="omega_r1_dps", group_by=stats.RATE_GROUP_KEYS,
-                                   n_resamples=n_resamples, seed=seed)
+                                   n_resamples=n_resamples, seed=seed, processes=processes)
     boot.insert(0, "treatment", "omega_r1_dps")
     return {
         "rate": stats.rate_tests(runs, measures, min_rate_dps=min_rate_dps, alpha=alpha),
@@ -260,18 +266,20 @@ def sort_verdicts(v: pd.DataFrame) -> pd.DataFrame:
 
 def analyse_studies(runs: Mapping[str, pd.DataFrame], config: Mapping, *, alpha: float = stats.ALPHA,
                     n_resamples: int = stats.MIN_RESAMPLES, seed: int = 0,
-                    min_rate_dps: float = 20.0) -> dict[str, pd.DataFrame]:
+                    min_rate_dps: float = 20.0, processes: int = 1) -> dict[str, pd.DataFrame]:
     """Every statistics table of the report from the studies' runs (study name -> runs DataFrame).
 
     Studies named :data:`K_STUDY`, :data:`RATE_STUDY` and :data:`PAPER_STUDY` answer
     their questions (see the module docstring); a missing study leaves its rows out.
     config: the validated config (IMU models for the theory, the paper study's
     rate pairs).  Returns {name: DataFrame} for every name of :data:`STATS_TABLES`;
-    bootstrap resamples are seeded by ``seed`` and each group's key.
+    bootstrap resamples are seeded by ``seed`` and each group's key.  processes > 1: the verdicts' and
+    bootstraps' groups are worked on side by side in that many forked processes (the same tables).
     """
     parts: dict[str, list[pd.DataFrame]] = {name: [] for name in STATS_TABLES}
     settings = VerdictSettings.from_config(config)
-    opts = {"alpha": settings.alpha, "n_resamples": n_resamples, "seed": seed, "settings": settings}
+    opts = {"alpha": settings.alpha, "n_resamples": n_resamples, "seed": seed, "settings": settings,
+            "processes": processes}
     budget = config.get("max_draws") or {}
     rounds = {s: Looks(**v) for s, v in (config.get("looks") or {}).items()}
     k_boot = None

@@ -467,27 +467,6 @@ def _draw_and_save(spec: Mapping, outdir, runs: Mapping[str, pd.DataFrame], data
             "warnings": [f"{w.category.__name__}: {w.message}" for w in caught]}
 
 
-# What write_figures' worker processes draw from: set just before they are forked, so that they inherit
-# the runs tables instead of receiving a pickled copy each (a study's runs are tens of MB)
-_FORKED_WORK: tuple | None = None
-
-
-def _forked_figure(i: int) -> dict:
-    plan, outdir, runs, data = _FORKED_WORK
-    return _draw_and_save(plan[i], outdir, runs, data)
-
-
-def figure_processes(requested: int, n_figures: int) -> int:
-    """How many processes write_figures uses: at most one per figure, and 1 where processes cannot be
-    forked (other than on Linux, a forked process that uses the GUI or Objective-C runtimes may crash)."""
-    import multiprocessing
-    import sys
-
-    if not sys.platform.startswith("linux") or "fork" not in multiprocessing.get_all_start_methods():
-        return 1
-    return max(1, min(int(requested), n_figures))
-
-
 def write_figures(plan: Sequence[Mapping], outdir, runs: Mapping[str, pd.DataFrame], *, processes: int = 1,
                   **data) -> list[dict]:
     """Build and save every planned figure as ``<outdir>/<stem>.png`` and ``.pdf`` (crmsim.plots.save_figure).
@@ -499,23 +478,14 @@ def write_figures(plan: Sequence[Mapping], outdir, runs: Mapping[str, pd.DataFra
     'Category: message').
 
     processes > 1: the figures are drawn side by side in that many forked processes
-    (:func:`figure_processes`; each figure depends only on its spec and the data, so the
+    (crmsim.process.forked_map; each figure depends only on its spec and the data, so the
     files are the same bytes as drawn one after the other).  Rendering, above all the
     PDF's font subsetting, is most of a figure's time and runs on one core.
     """
-    global _FORKED_WORK
-    n = figure_processes(processes, len(plan))
-    if n == 1:
-        return [_draw_and_save(spec, outdir, runs, data) for spec in plan]
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
+    from ..process import forked_map
 
-    _FORKED_WORK = (list(plan), outdir, runs, data)
-    try:
-        with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork")) as pool:
-            return list(pool.map(_forked_figure, range(len(plan))))
-    finally:
-        _FORKED_WORK = None
+    plan = list(plan)
+    return forked_map(lambda i: _draw_and_save(plan[i], outdir, runs, data), len(plan), processes)
 
 
 def figure_caption(spec: Mapping, runs: Mapping[str, pd.DataFrame], tables: Mapping[str, pd.DataFrame]) -> str:

@@ -48,7 +48,7 @@ def argmin_probability(resampled_medians: np.ndarray) -> np.ndarray:
 
 def bootstrap_medians(runs: pd.DataFrame, measures=None, *, treatment: str = "K",
                       group_by: Sequence[str] = GROUP_KEYS, n_resamples: int = MIN_RESAMPLES,
-                      confidence: float = 0.95, seed: int = 0) -> pd.DataFrame:
+                      confidence: float = 0.95, seed: int = 0, processes: int = 1) -> pd.DataFrame:
     """Paired bootstrap over draws: percentile CI of each level's median and P(level is best).
 
     Draw ids are resampled with replacement, the same resample for every level of
@@ -57,30 +57,38 @@ def bootstrap_medians(runs: pd.DataFrame, measures=None, *, treatment: str = "K"
     Columns: <group_by...>, measure, unit, <treatment>, n_draws_used, median,
     ci_low, ci_high (measure unit), p_best (probability the level has the lowest
     median, 0..1; sums to 1 per group), n_resamples, confidence, seed.
+    processes > 1: the groups are resampled side by side in forked processes
+    (crmsim.process.forked_map); the table is the same.
     """
+    from ..process import forked_map
+
     if int(n_resamples) < MIN_RESAMPLES:
         raise ValueError(f"n_resamples = {n_resamples}: at least {MIN_RESAMPLES} resamples")
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence = {confidence}: must be in (0, 1)")
     group_by = list(group_by)
     lo_q, hi_q = (1.0 - confidence) / 2.0, 1.0 - (1.0 - confidence) / 2.0
+    blocks = [(m, b) for m in _as_measure_list(measures)
+              for b in paired_blocks(runs, m, treatment=treatment, group_by=group_by)]
+
+    def intervals(i):
+        """(ci_low, ci_high, p_best) per level of the i-th block."""
+        b = blocks[i][1]
+        if b.n_draws_used < 1:
+            nan = np.full(len(b.levels), np.nan)
+            return nan, nan, nan
+        res = bootstrap_matrix(b.table.to_numpy(dtype=float), int(n_resamples), _group_generator(seed, b.key))
+        lo, hi = np.quantile(res, [lo_q, hi_q], axis=0)
+        return lo, hi, argmin_probability(res)
+
     rows = []
-    for m in _as_measure_list(measures):
-        for b in paired_blocks(runs, m, treatment=treatment, group_by=group_by):
-            med = b.medians()
-            k = len(b.levels)
-            if b.n_draws_used >= 1:
-                res = bootstrap_matrix(b.table.to_numpy(dtype=float), int(n_resamples), _group_generator(seed, b.key))
-                lo, hi = np.quantile(res, [lo_q, hi_q], axis=0)
-                pbest = argmin_probability(res)
-            else:
-                lo = hi = pbest = np.full(k, np.nan)
-            for j, lv in enumerate(b.levels):
-                rows.append({**b.key, "measure": m, "unit": measure_unit(m), treatment: float(lv),
-                             "n_draws_used": b.n_draws_used, "median": float(med[j]), "ci_low": float(lo[j]),
-                             "ci_high": float(hi[j]), "p_best": float(pbest[j]), "n_resamples": int(n_resamples),
-                             "confidence": float(confidence), "seed": int(seed)})
+    for (m, b), (lo, hi, pbest) in zip(blocks, forked_map(intervals, len(blocks), processes)):
+        med = b.medians()
+        for j, lv in enumerate(b.levels):
+            rows.append({**b.key, "measure": m, "unit": measure_unit(m), treatment: float(lv),
+                         "n_draws_used": b.n_draws_used, "median": float(med[j]), "ci_low": float(lo[j]),
+                         "ci_high": float(hi[j]), "p_best": float(pbest[j]), "n_resamples": int(n_resamples),
+                         "confidence": float(confidence), "seed": int(seed)})
     cols = group_by + ["measure", "unit", treatment, "n_draws_used", "median", "ci_low", "ci_high", "p_best",
                        "n_resamples", "confidence", "seed"]
     return _frame(rows, cols)
-

@@ -42,7 +42,7 @@ def _noise_arm_models(runs: pd.DataFrame) -> set:
 
 def verdicts(runs: pd.DataFrame, measures=None, *, settings: VerdictSettings | None = None,
              group_by: Sequence[str] = GROUP_KEYS, rate_K=None, max_draws: int | None = None,
-             looks: Looks | None = None, alpha: float | None = None) -> pd.DataFrame:
+             looks: Looks | None = None, alpha: float | None = None, processes: int = 1) -> pd.DataFrame:
     """The paper's claims per group and measure: 'yes' | 'no' | 'equivalent' | 'undecided' | 'n/a'.
 
     The decisions are made by :mod:`crmsim.verdicts` (the sequential screening or KN for the two K claims,
@@ -56,8 +56,11 @@ def verdicts(runs: pd.DataFrame, measures=None, *, settings: VerdictSettings | N
     omega_r1_dps = NaN), with one 'n/a' row per (trajectory, imu_model, measure) that
     has no same-K study.  Columns: :data:`VERDICT_COLUMNS` (best_mean/best_median of
     the K with the smallest mean; indistinguishable_K: the K whose Wilcoxon-Holm p >=
-    alpha against the best, descriptive only).
+    alpha against the best, descriptive only).  processes > 1: the K claims' groups are judged side by
+    side in forked processes (crmsim.process.forked_map); the table is the same.
     """
+    from ..process import forked_map
+
     if looks is not None and looks.block is not None:
         max_draws = int(looks.max_draws)
     settings = settings or VerdictSettings()
@@ -67,27 +70,33 @@ def verdicts(runs: pd.DataFrame, measures=None, *, settings: VerdictSettings | N
     rows = []
     nan = float("nan")
     noise_arm = _noise_arm_models(runs)
-    for m in _as_measure_list(measures):
+    blocks = [(m, b) for m in _as_measure_list(measures) for b in paired_blocks(runs, m, treatment="K",
+                                                                                   group_by=group_by)]
+
+    def k_rows(i):
+        """The K-claim rows of the i-th block."""
+        m, b = blocks[i]
         unit = measure_unit(m)
-        for b in paired_blocks(runs, m, treatment="K", group_by=group_by):
-            pw = _pairwise_block(b, settings.alpha)
-            means = b.table.to_numpy(dtype=float).mean(axis=0) if b.n_draws_used else np.full(len(b.levels), nan)
-            bi = int(np.nanargmin(means)) if np.any(np.isfinite(means)) else None
-            _, fp = friedman(b.table.to_numpy(dtype=float))
-            same = [lv for lv, r in zip(b.levels, pw) if bi is not None and not r["significant"]]
-            common = {**{c: b.key.get(c) for c in group_by}, "K": nan, "measure": m, "unit": unit,
-                      "best_K": float(b.levels[bi]) if bi is not None else nan,
-                      "best_mean": float(means[bi]) if bi is not None else nan,
-                      "best_median": float(b.medians()[bi]) if bi is not None else nan,
-                      "indistinguishable_K": _k_list(same), "n_K": len(b.levels), "n_draws_used": b.n_draws_used,
-                      "n_draws_dropped_diverged": b.n_draws_dropped_diverged, "friedman_p": fp}
-            budget = b.n_draws_used if max_draws is None else max_draws     # a fixed-size study is its own budget
-            if str(b.key.get("imu_model")) in noise_arm:
-                claims = _verdicts.noise_floor(b.table, unit)
-            else:
-                claims = _verdicts.k_claims(b.table, m, unit, settings, budget, looks)
-            for claim, res in claims.items():
-                rows.append({**common, **res, "claim": claim, "claim_text": CLAIMS[claim]})
+        pw = _pairwise_block(b, settings.alpha)
+        means = b.table.to_numpy(dtype=float).mean(axis=0) if b.n_draws_used else np.full(len(b.levels), nan)
+        bi = int(np.nanargmin(means)) if np.any(np.isfinite(means)) else None
+        _, fp = friedman(b.table.to_numpy(dtype=float))
+        same = [lv for lv, r in zip(b.levels, pw) if bi is not None and not r["significant"]]
+        common = {**{c: b.key.get(c) for c in group_by}, "K": nan, "measure": m, "unit": unit,
+                  "best_K": float(b.levels[bi]) if bi is not None else nan,
+                  "best_mean": float(means[bi]) if bi is not None else nan,
+                  "best_median": float(b.medians()[bi]) if bi is not None else nan,
+                  "indistinguishable_K": _k_list(same), "n_K": len(b.levels), "n_draws_used": b.n_draws_used,
+                  "n_draws_dropped_diverged": b.n_draws_dropped_diverged, "friedman_p": fp}
+        budget = b.n_draws_used if max_draws is None else max_draws     # a fixed-size study is its own budget
+        if str(b.key.get("imu_model")) in noise_arm:
+            claims = _verdicts.noise_floor(b.table, unit)
+        else:
+            claims = _verdicts.k_claims(b.table, m, unit, settings, budget, looks)
+        return [{**common, **res, "claim": claim, "claim_text": CLAIMS[claim]} for claim, res in claims.items()]
+
+    for block_rows in forked_map(k_rows, len(blocks), processes):
+        rows += block_rows
     claim = "rate_above_20dps_hardly_matters"
     rate_looks = looks or Looks()
     df = comparison_rows(runs)
