@@ -43,9 +43,12 @@ def test_profile_requests_fit_the_stated_node_size(tmp_path):
     assert sizes[-1] == prof["group-components"]["sims"] and sum(sizes) > sizes[-1]   # the tiny study: 20 + 1
     assert all(j["cpus"] == 1 for j in groups)      # one simulate job at a time (group_slots)
     assert all(f"--cpus-per-task={j['cpus']}" in j["sbatch"] and "--mem" in j["sbatch"] for j in jobs)
-    # the kernel groups compile side by side (crmsim.warmup); everything else asks for one CPU
-    assert sorted({j["cpus"] for j in jobs if j["name"] == "rule compile_kernels"}) == [2]
-    assert all(j["cpus"] == 1 for j in jobs if j["name"] != "rule compile_kernels")
+    # side by side in two processes: the kernel groups' compile (crmsim.warmup), the statistics' groups and
+    # the figures (crmsim.process.forked_map); everything else asks for one CPU
+    two = {"rule compile_kernels", "rule stats", "rule figures"}
+    assert {j["name"] for j in jobs} >= two
+    assert {j["cpus"] for j in jobs if j["name"] in two} == {2}
+    assert all(j["cpus"] == 1 for j in jobs if j["name"] not in two)
 
 
 @pytest.mark.slow
