@@ -20,7 +20,7 @@ rule stats:
         "logs/benchmarks/stats.tsv"
     conda:
         "../envs/crmsim.yaml"
-    threads: 2  # bootstrap groups resampled side by side (crmsim.stats.bootstrap_medians)
+    threads: 2  # verdict and bootstrap groups side by side (crmsim.process.forked_map)
     resources:
         mem_mb=4000,
     params:
