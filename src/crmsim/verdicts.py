@@ -34,7 +34,6 @@ from itertools import combinations
 
 import numpy as np
 import pandas as pd
-from scipy import stats as sps
 
 from . import selection
 from .config import MIN_RATE_DPS
@@ -188,6 +187,7 @@ def rate_claim(table: pd.DataFrame, measure: str, unit: str, settings: VerdictSe
     """Verdict of the rate claim on one same-K table (draws x omega_r1_dps >= MIN_RATE_DPS).
 
     ``looks``: the study's looks (default one); each test is at alpha / looks.planned."""
+    from scipy import stats as sps  # on first use: the DAG build imports this module
     rates = [float(w) for w in table.columns]
     y = table.to_numpy(dtype=float)
     if len(rates) < 2:

@@ -187,6 +187,26 @@ def test_default_config_plans_the_expected_jobs(tmp_path):
     assert 20 <= n_chunks <= 500
 
 
+#: what only the stats, figures and report jobs need (about 1.5 s to import; Snakemake itself loads jinja2)
+ANALYSIS_ONLY_MODULES = ("scipy.stats", "statsmodels", "matplotlib", "seaborn", "weasyprint")
+
+
+def test_building_the_dag_imports_no_statistics_or_plotting(tmp_path):
+    """Every Snakemake process builds the DAG (each dry run, and on a cluster each job again): doing so must
+    not import the analysis' libraries. Checked in a real dry run, from the modules it had loaded at exit."""
+    probe = ("import atexit, sys\n"
+             f"watch = {ANALYSIS_ONLY_MODULES!r}\n"
+             "atexit.register(lambda: print('LOADED', sorted(w for w in watch if w in sys.modules), file=sys.stderr))\n"
+             "from snakemake.cli import main\n"
+             "main(sys.argv[1:])\n")
+    r = subprocess.run([sys.executable, "-c", probe, "-s", str(REPO / "Snakefile"), "--directory", str(tmp_path),
+                        "-n", "--configfile", str(TEST_CONFIG)], cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert _count_jobs(r.stdout + r.stderr, "report") == 1            # the whole DAG was built
+    loaded = [line for line in r.stderr.splitlines() if line.startswith("LOADED")]
+    assert loaded == ["LOADED []"], loaded
+
+
 @pytest.mark.parametrize("edit,needle", [
     (lambda c: c["studies"]["k_sweep"].update(trajectories=["moon"]), "moon"),
     (lambda c: c["studies"]["k_sweep"]["schemes"][1].update(k=[]), "[]"),

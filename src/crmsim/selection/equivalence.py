@@ -8,8 +8,6 @@ from itertools import combinations
 from typing import Sequence
 
 import numpy as np
-from statsmodels.stats.multitest import multipletests
-from statsmodels.stats.weightstats import ttost_paired
 
 from ..errors import ConfigError
 from .inputs import _as_draws, _check_alpha, _check_delta_spec, resolve_delta
@@ -29,6 +27,7 @@ class TostResult:
 
 
 def _tost_p(d: np.ndarray, delta: float) -> float:
+    from statsmodels.stats.weightstats import ttost_paired  # on first use: the DAG build imports this module
     if np.ptp(d) == 0.0:                     # no spread: the mean difference is exact
         return 0.0 if abs(float(d[0])) < delta else 1.0
     p = ttost_paired(d, np.zeros_like(d), -delta, delta)[0]
@@ -105,6 +104,7 @@ def equivalence_test(y, members: Sequence[int] | None, delta, alpha: float = 0.0
         padj = list(ps)
         rej = [p < alpha for p in ps]
     else:
+        from statsmodels.stats.multitest import multipletests  # on first use: the DAG build imports this module
         try:
             rej_a, padj_a, _, _ = multipletests(ps, alpha=alpha, method=correction)
         except ValueError:

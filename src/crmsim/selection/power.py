@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from statsmodels.stats.power import TTestPower
 
 from ..errors import ConfigError
 from .inputs import _check_alpha, _check_delta_spec
@@ -29,6 +28,7 @@ def _check_sd(sd) -> float:
 
 
 def _one_sided_power(effect: float, n: int, alpha: float) -> float:
+    from statsmodels.stats.power import TTestPower  # on first use: the DAG build imports this module
     if effect <= 0:
         return 0.0
     return float(TTestPower().power(effect_size=effect, nobs=n, alpha=alpha, alternative="larger"))

@@ -8,7 +8,6 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from scipy import stats as sps
 
 from ..config import round_bounds
 from ..errors import ConfigError
@@ -84,6 +83,7 @@ class ScreenBatch(NamedTuple):
 
 def _tost_p_batch(dbar: np.ndarray, se: np.ndarray, delta: np.ndarray, df: int) -> np.ndarray:
     """TOST p-values max(P(T > (dbar + delta)/se), P(T > (delta - dbar)/se)) with T ~ t(df); se = 0 is exact."""
+    from scipy import stats as sps  # on first use: the DAG build imports this module
     with np.errstate(divide="ignore", invalid="ignore"):
         lo = sps.t.sf((dbar + delta) / se, df)
         hi = sps.t.sf((delta - dbar) / se, df)
@@ -96,6 +96,7 @@ def _look(Y: np.ndarray, alive: np.ndarray, act: np.ndarray, elim: np.ndarray, n
     """One look at the first ``nl`` draws: screen out (in place, for the repetitions ``act``) every
     alternative a survivor beats by a one-sided paired t bound at a / (k - 1); return the survivors'
     means, the margin at this look and whether every pair of survivors is within it (paired TOST at a)."""
+    from scipy import stats as sps  # on first use: the DAG build imports this module
     k = Y.shape[2]
     X = np.where(alive[:, None, :], Y[:, :nl, :], 0.0)        # screened-out columns may be NaN later
     m = X.mean(axis=1)

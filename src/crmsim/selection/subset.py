@@ -6,7 +6,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats as sps
 
 from .inputs import _as_draws, _check_alpha, _check_delta_spec
 from .paired import _difference_variances, _margins
@@ -25,6 +24,7 @@ class SubsetResult:
 
 
 def _subset_core(Y: np.ndarray, alpha: float, delta):
+    from scipy import stats as sps  # on first use: the DAG build imports this module
     R, n, k = Y.shape
     m = Y.mean(axis=1)
     dl = _margins(delta, m)

@@ -3,7 +3,6 @@ and the two-sided Wilcoxon signed-rank test; the significance level every table 
 from __future__ import annotations
 
 import numpy as np
-from scipy import stats as sps
 
 
 #: Significance level of every test (two-sided).
@@ -41,6 +40,7 @@ def friedman(matrix) -> tuple[float, float]:
     treatments; (NaN, NaN) with fewer than 2 blocks or 2 treatments, and
     (0, 1) when every block is all ties.
     """
+    from scipy import stats as sps  # on first use: the DAG build imports this module
     x = np.asarray(matrix, dtype=float)
     if x.ndim != 2 or x.shape[0] < 2 or x.shape[1] < 2:
         return float("nan"), float("nan")
@@ -65,6 +65,7 @@ def paired_wilcoxon(x, y) -> tuple[float, float]:
     differences, normal approximation otherwise).  Identical samples give (0, 1);
     fewer than one pair gives (NaN, NaN).
     """
+    from scipy import stats as sps  # on first use: the DAG build imports this module
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     if x.size < 1:

@@ -6,7 +6,6 @@ from typing import Iterable, Mapping
 
 import numpy as np
 import pandas as pd
-from scipy import stats as sps
 
 from .blocks import _plain, comparison_rows
 from .measures import THEORY_COLUMNS
@@ -32,6 +31,7 @@ def theory_vs_simulation(predictions: pd.DataFrame, simulated, *, predicted_colu
     (1 = smallest), n_K, spearman_rho, spearman_p, plus ci_low / ci_high when the
     simulated side has them.
     """
+    from scipy import stats as sps  # on first use: the DAG build imports this module
     if isinstance(simulated, pd.Series):
         simulated = pd.DataFrame({"K": simulated.index.astype(float), simulated_column: simulated.to_numpy(float)})
     pred = predictions.copy()
