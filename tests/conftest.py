@@ -1,6 +1,5 @@
 import os
 import shutil
-import subprocess
 import sys
 from pathlib import Path
 
@@ -13,6 +12,7 @@ REPO = Path(__file__).resolve().parents[1]
 os.environ.setdefault("NUMBA_CACHE_DIR", str(REPO / ".numba_cache"))
 
 from crmsim import imu, trajectory  # after NUMBA_CACHE_DIR
+from session_runs import once_per_session
 
 SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
 
@@ -42,27 +42,11 @@ def stationary():
 @pytest.fixture(scope="session")
 def tiny_study(tmp_path_factory):
     """config/test.yaml through the whole workflow once (`snakemake --cores 2` in an empty folder), shared
-    by every test of tests/workflow/ that reads a finished run.  Once per test session, not per xdist
-    worker: the first worker to need it runs it under a lock in the session's shared temporary folder,
-    the others wait for it and read the same folder.
+    by every test of tests/workflow/ that reads a finished run (:func:`once_per_session`).
     Read-only: a test that runs Snakemake in it again (other than a dry run) takes `tiny_study_copy`."""
-    import fcntl
-
-    root = tmp_path_factory.getbasetemp()
-    if os.environ.get("PYTEST_XDIST_WORKER"):
-        root = root.parent                          # every worker's basetemp is a folder of this one
-    wd, done = root / "tiny_study", root / "tiny_study.done"
-    with open(root / "tiny_study.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        if not done.exists():                       # not run yet, or a run that failed: from scratch
-            shutil.rmtree(wd, ignore_errors=True)
-            wd.mkdir()
-            cmd = [SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--directory", str(wd), "--cores", "2",
-                   "--configfile", str(TEST_CONFIG)]
-            r = subprocess.run(cmd, cwd=wd, capture_output=True, text=True, stdin=subprocess.DEVNULL, check=False)
-            assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-            done.write_text("finished\n")
-    return wd
+    return once_per_session(tmp_path_factory, "tiny_study", lambda wd: [
+        SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--directory", str(wd), "--cores", "2",
+        "--configfile", str(TEST_CONFIG)])
 
 
 @pytest.fixture

@@ -1,6 +1,6 @@
 """A sequential study through the Snakemake workflow (decide checkpoint per round) and `crmsim batch`:
-rounds add draws to exactly the groups still open, reruns are byte-identical, an interrupted run resumes
-to the same files, and the batch CLI gives the same runs."""
+rounds add draws to exactly the groups still open, each round runs once, a finished run has nothing to
+redo, an interrupted second run resumes to the same files, and the batch CLI gives the same runs."""
 import hashlib
 import math
 import os
@@ -13,6 +13,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
+from session_runs import once_per_session, session_log, shared_temp, write_shared
 
 REPO = Path(__file__).resolve().parents[2]
 SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
@@ -34,17 +35,20 @@ TARGETS = [f"results/{STUDY}/{f}.parquet" for f in ("plan", "runs", "summary", "
     ["results/stats/verdicts.parquet"]
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def config_file(tmp_path_factory):
-    f = tmp_path_factory.mktemp("seq_cfg") / "sequential.yaml"
-    f.write_text(yaml.safe_dump(CONFIG))
-    return f
+    """The study's config in the session's shared temporary folder: both xdist workers run the same file."""
+    return write_shared(shared_temp(tmp_path_factory) / "sequential.yaml", yaml.safe_dump(CONFIG))
+
+
+def smk_cmd(workdir, config_file, *args):
+    return [SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--directory", str(workdir), *args, *TARGETS,
+            "--configfile", str(config_file)]
 
 
 def smk(workdir, config_file, *args, check=True):
-    cmd = [SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--directory", str(workdir), *args, *TARGETS,
-           "--configfile", str(config_file)]
-    return subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, check=check)
+    return subprocess.run(smk_cmd(workdir, config_file, *args), cwd=workdir, capture_output=True, text=True,
+                          check=check)
 
 
 def digests(workdir):
@@ -54,11 +58,17 @@ def digests(workdir):
             for p in sorted(root.rglob("*")) if p.is_file() and p.name != ".kernels_compiled"}
 
 
-@pytest.fixture(scope="module")
-def reference(tmp_path_factory, config_file):
-    wd = tmp_path_factory.mktemp("seq_ref")
-    smk(wd, config_file, "--cores", "2")
-    return wd
+@pytest.fixture(scope="session")
+def reference_run(tmp_path_factory, config_file):
+    """The study from scratch on two cores, once per session (tests/conftest.py: once_per_session): its
+    folder and Snakemake's log."""
+    wd = once_per_session(tmp_path_factory, "sequential_reference", lambda wd: smk_cmd(wd, config_file, "--cores", "2"))
+    return wd, session_log(tmp_path_factory, "sequential_reference")
+
+
+@pytest.fixture(scope="session")
+def reference(reference_run):
+    return reference_run[0]
 
 
 def _decisions(wd):
@@ -140,14 +150,13 @@ def test_rounds_add_draws_to_exactly_the_open_groups(reference):
     assert {10, 30} <= set(v.n_draws_used)
 
 
-def test_rerun_is_byte_identical_and_nothing_to_do(reference, config_file, tmp_path):
+def test_each_round_runs_once_and_a_rerun_has_nothing_to_do(reference_run, config_file):
+    reference, log = reference_run
+    chunks = len(list((reference / "results" / STUDY / "runs").rglob("*.parquet")))
+    assert _count_finished(log, "simulate") == chunks == 12
+    assert _count_finished(log, "decide") == 3
     r = smk(reference, config_file, "--cores", "2", "-n")
     assert "Nothing to be done" in r.stdout + r.stderr
-    r = smk(tmp_path, config_file, "--cores", "1")
-    assert digests(tmp_path) == digests(reference)
-    chunks = len(list((reference / "results" / STUDY / "runs").rglob("*.parquet")))
-    assert _count_finished(r.stdout + r.stderr, "simulate") == chunks == 12
-    assert _count_finished(r.stdout + r.stderr, "decide") == 3
 
 
 def _count_finished(log, rule):
@@ -157,6 +166,8 @@ def _count_finished(log, rule):
 
 
 def test_interrupted_run_resumes_to_identical_results(reference, config_file, tmp_path):
+    """A second run from scratch, on one core until interrupted inside round 1 and then on two: every file
+    byte-identical to the reference's (two cores throughout)."""
     cmd = [SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--directory", str(tmp_path), "--cores", "1", *TARGETS,
            "--configfile", str(config_file)]
     # SIGINT back to its default in the child (see tests/workflow/test_workflow.py)

@@ -70,14 +70,15 @@ def test_outputs_complete_and_readable(reference):
         assert (reference / "logs" / s / "aggregate.log").exists()
 
 
-def test_rerun_is_byte_identical_and_nothing_to_do(reference, tmp_path):
+def test_rerun_of_a_finished_run_has_nothing_to_do(reference):
     r = smk(reference, "--cores", "2", "-n")
     assert "Nothing to be done" in r.stdout + r.stderr
-    smk(tmp_path, "--cores", "1", *DATA_TARGETS)
-    assert outputs(tmp_path) == outputs(reference)
 
 
 def test_interrupted_run_resumes_to_identical_results(reference, tmp_path):
+    """A second run from scratch in its own folder, on one core until interrupted and then on two: its files
+    are byte-identical to the reference's (which ran on two cores throughout), so the results depend on
+    neither the core count, the job order nor an interrupt."""
     cmd = [SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--directory", str(tmp_path), "--configfile",
            str(TEST_CONFIG), "--cores", "1"]
     # SIGINT back to its default in the child: a test run started in the background by a non-interactive
@@ -150,7 +151,8 @@ def test_cluster_generic_executor_runs_self_contained_jobs(reference, tmp_path):
     # one study is enough to show that jobs run from their declared inputs in fresh processes
     target = "results/same_k/runs.parquet"
     smk(wd, target, "--executor", "cluster-generic", "--cluster-generic-submit-cmd", str(submit), "--jobs", "3",
-        "--latency-wait", "30", "--workflow-profile", "none", "--scheduler", "greedy")
+        "--latency-wait", "30", "--workflow-profile", "none", "--scheduler", "greedy",
+        "--seconds-between-status-checks", "1")        # its jobs take seconds: not Snakemake's default 10 s
     assert (wd / target).read_bytes() == (reference / target).read_bytes()
     submitted = (tmp_path / "submitted.log").read_text().split()
     assert len(submitted) >= 1 + 3 + 1          # compile_kernels, three simulate chunks, aggregate
