@@ -63,7 +63,7 @@ def round_chunks(table: pd.DataFrame, bounds, run_samples_per_chunk: float) -> p
         # the round's draws shifted to start at 0 for the block numbers, then put back
         chunked = plan.assign_chunks(sub.assign(draw=sub["draw"] - lo), run_samples_per_chunk)
         chunked["draw"] = chunked["draw"] + lo
-        chunked["chunk"] = [f"round~{round_id(r)}/{c}" for c in chunked["chunk"]]
+        chunked["chunk"] = f"round~{round_id(r)}/" + chunked["chunk"]     # one string op, not a loop of rows
         parts.append(chunked)
     return plan.sort_plan(pd.concat(parts, ignore_index=True))
 

@@ -95,7 +95,8 @@ def _k_study_models(plans: Mapping[str, pd.DataFrame]) -> list[tuple[str, float]
     """(IMU model, omega_r1) of the K study's per-model figures: 60 deg/s when simulated, else its fastest rate."""
     if K_STUDY not in plans:
         return []
-    comp = stats.comparison_rows(plans[K_STUDY])
+    # one row per (model, rate) first: the DAG build calls this on plans of up to 10**6 rows
+    comp = stats.comparison_rows(plans[K_STUDY][["scheme", "imu_model", "omega_r1_dps"]]).drop_duplicates()
     out = []
     for m in _models(comp):
         rate = _main_rate(comp.loc[_is(comp["imu_model"], m), "omega_r1_dps"])
