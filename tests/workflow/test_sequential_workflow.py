@@ -60,9 +60,10 @@ def digests(workdir):
 
 @pytest.fixture(scope="session")
 def reference_run(tmp_path_factory, config_file):
-    """The study from scratch on two cores, once per session (tests/conftest.py: once_per_session): its
-    folder and Snakemake's log."""
-    wd = once_per_session(tmp_path_factory, "sequential_reference", lambda wd: smk_cmd(wd, config_file, "--cores", "2"))
+    """The study from scratch on two cores, once per session (tests/session_runs.py): its folder and
+    Snakemake's log."""
+    wd = once_per_session(tmp_path_factory, "sequential_reference",
+                          lambda wd: smk_cmd(wd, config_file, "--cores", "2"))
     return wd, session_log(tmp_path_factory, "sequential_reference")
 
 
