@@ -262,3 +262,56 @@ def test_too_many_switches_within_one_sample_is_a_config_error(stationary):
     sch = platform.make_scheme("custom", custom=[seg, dict(seg, rate_a_dps=-60.0)])
     with pytest.raises(ConfigError, match=f"fewer than {MAX_PIECES_PER_SAMPLE} per sample"):
         run.build_truth(stationary, sch, 1000.0, 0.01)
+
+
+def test_tiles_go_to_whichever_thread_is_free():
+    import threading
+    import time
+
+    main = threading.get_ident()
+    done = []
+
+    def task(i):
+        done.append((i, threading.get_ident() == main))
+        time.sleep(0.005 if threading.get_ident() == main else 0.05)    # the helper's core is slow
+
+    run.share_out(task, 40, threads=2)
+    assert sorted(i for i, _ in done) == list(range(40))                 # every tile once
+    by_main = sum(on_main for _, on_main in done)
+    assert 40 - by_main >= 1 and by_main > 3 * (40 - by_main)           # an even split would be 20 and 20
+
+
+def test_a_failing_tile_stops_the_others_and_is_raised():
+    import threading
+
+    started = []
+    lock = threading.Lock()
+
+    def task(i):
+        with lock:
+            started.append(i)
+        if i == 3:
+            raise ValueError("tile 3")
+
+    with pytest.raises(ValueError, match="tile 3"):
+        run.share_out(task, 1000, threads=2)
+    assert len(started) < 1000
+
+
+def test_navigating_on_two_threads_equals_one_thread(stationary):
+    import numba
+
+    spec = imu.load_imu_spec("paper_table1")
+    truth = run.build_truth(stationary, platform.make_scheme("crm", 60, k=2), 1000.0, 1.0)
+    draws = [imu.draw_imu(spec, 7, d) for d in range(37)]                # 5 tiles, the last one part-full
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = run.navigate_draws(truth, draws, ts_mask=np.arange(37) % 5 == 0, timeseries_rate_hz=50.0)
+        numba.set_num_threads(2)
+        two = run.navigate_draws(truth, draws, ts_mask=np.arange(37) % 5 == 0, timeseries_rate_hz=50.0)
+    finally:
+        numba.set_num_threads(before)
+    for name in ("stats", "status", "t_stop", "n_ts", "ts_slot", "ts_t", "ts_e"):
+        assert np.array_equal(getattr(one, name), getattr(two, name)), name
+    assert np.isfinite(one.stats).all() and (one.n_ts[one.ts_slot >= 0] > 0).all()

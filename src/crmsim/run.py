@@ -417,14 +417,67 @@ def navigate_draws(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz: 
     """
     args, out = lane_kernel_args(truth, draws, ts_mask, timeseries_rate_hz, divergence_bound_m, error_rate_hz,
                                  enc_nav)
-    run_lanes_from_cache(klanes.navigate_tiles, *args)
+    _navigate_tiles(args)
     return out
+
+
+def _navigate_tiles(args: tuple) -> None:
+    """Run ``kernels.lanes.navigate_tiles`` over every tile of ``args`` (``lane_kernel_args``) on
+    ``numba.get_num_threads()`` threads, which take the next tile as they finish one.
+
+    Handed out one at a time, not split evenly in advance: on a shared host one core is often slower
+    than the other for a while, and an even split makes the call wait for it (docs/performance.md,
+    section 1).  A tile's result does not depend on its thread, so neither does the call's.
+    """
+    import numba
+
+    kernel = klanes.navigate_tiles
+    n_tiles = args[-1].shape[0]
+    run_lanes_from_cache(kernel, *args, 0, 0)          # an empty span: the kernel loaded from the cache
+    threads = min(numba.get_num_threads(), n_tiles)
+    if threads <= 1:
+        kernel(*args, 0, n_tiles)
+    else:
+        share_out(lambda t: kernel(*args, t, t + 1), n_tiles, threads)   # releases the GIL as it navigates
+
+
+def share_out(task, n: int, threads: int) -> None:
+    """``task(i)`` for i = 0 .. n-1, each once, on ``threads`` threads (this one among them), each taking
+    the next i as soon as it is done with one.  For tasks that release the GIL.  If a task raises, the
+    threads take no more tasks, and the first exception is raised here once every thread has stopped."""
+    import itertools
+    import threading
+
+    next_index = itertools.count()                    # next() on it is atomic under the GIL
+    failures = []
+
+    def work():
+        try:
+            for i in iter(next_index.__next__, None):
+                if i >= n or failures:                # done, or another thread has failed: stop early
+                    return
+                task(i)
+        except BaseException as exc:                  # re-raised in the calling thread
+            failures.append(exc)
+
+    helpers = [threading.Thread(target=work, daemon=True) for _ in range(threads - 1)]
+    for h in helpers:
+        h.start()
+    work()
+    for h in helpers:
+        h.join()
+    if failures:
+        raise failures[0]
 
 
 def lane_kernel_args(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz: float | None = None,
                      divergence_bound_m: float = DEFAULT_DIVERGENCE_M, error_rate_hz: float = DEFAULT_ERROR_RATE_HZ,
-                     enc_nav: np.ndarray | None = None) -> tuple[tuple, LaneResults]:
-    """The arguments of ``kernels.lanes.navigate_tiles`` for ``navigate_draws``, and the results they fill."""
+                     enc_nav: np.ndarray | None = None, epoch_truth: bool = True) -> tuple[tuple, LaneResults]:
+    """The arguments of ``kernels.lanes.navigate_tiles`` for ``navigate_draws`` but the span of tiles (every
+    tile is ``(0, tiles.shape[0])``), and the results they fill.
+
+    epoch_truth False: a placeholder of the right type for what the error epochs need of the truth, for
+    looking the kernel up in numba's cache without running (or compiling) the kernel that computes it."""
     check_update_angle(truth)
     D = len(draws)
     h = truth.h
@@ -455,12 +508,16 @@ def lane_kernel_args(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz
                       n_ts=np.zeros(D, dtype=np.int64), ts_slot=ts_slot, ts_t=np.zeros((n_slots, n_ts_max)),
                       ts_e=np.zeros((n_slots, n_ts_max, kins.NQ)))
     tiles = lane_tiles([_noise_signature(e) for e in ep])
+    settings = krec.NavSettings(h, earth.model_flag(truth.earth), enc, float(divergence_bound_m),
+                                error_every(truth.rate_hz, error_rate_hz), ts_every)
+    enc_nav = truth.enc if enc_nav is None else enc_nav
+    # what an error epoch needs of the truth is the same for every draw: computed once per setting
+    ET = (klanes.error_epoch_truth(truth.att, truth.vel, truth.pos, enc_nav, enc, truth.n, settings.err_every,
+                                   settings.ts_every) if epoch_truth else np.zeros((1, klanes.NET)))
     args = (krec.TruthArrays(truth.dth, truth.dv, truth.att, truth.vel, truth.pos, truth.enc,
-                             truth.enc if enc_nav is None else enc_nav),
-            krec.DrawInputs(Mg, bg, Ma, ba, ep, rng, enc_rng),
-            krec.NavSettings(h, earth.model_flag(truth.earth), enc, float(divergence_bound_m),
-                             error_every(truth.rate_hz, error_rate_hz), ts_every),
-            krec.NavOutputs(ts_slot, out.ts_t, out.ts_e, out.stats, out.status, out.t_stop, out.n_ts), tiles)
+                             enc_nav),
+            krec.DrawInputs(Mg, bg, Ma, ba, ep, rng, enc_rng), settings,
+            krec.NavOutputs(ts_slot, out.ts_t, out.ts_e, out.stats, out.status, out.t_stop, out.n_ts), ET, tiles)
     return args, out
 
 

@@ -89,8 +89,8 @@ def start_lanes_compile() -> bool:
     if _compiling_lanes or _lanes_checked:
         return False
     _lanes_checked = True
-    args, _ = run.lane_kernel_args(_synthetic_truth(), _synthetic_draws())
-    if in_cache(klanes.navigate_tiles, args):
+    args, _ = run.lane_kernel_args(_synthetic_truth(), _synthetic_draws(), epoch_truth=False)
+    if in_cache(klanes.navigate_tiles, (*args, 0, 0)):
         return False
     # its output is not read: a process that exits before it navigates (an error in its input) leaves the
     # compile to finish for the next one, and the child must not write to a pipe nobody reads any more

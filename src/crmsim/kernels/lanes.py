@@ -34,7 +34,6 @@ agree to rounding (series vs libm; tests bound the difference).
 import math
 
 import numpy as np
-from numba import prange
 
 from .._jit import njit
 from .geo import nav_terms, radii, radii_sc
@@ -896,11 +895,14 @@ def navigate_tile(truth, draws, settings, out, ET, lane_draw):
             enc_rngs[d, w] = ENC[j, w]
 
 
-@njit(parallel=True)
-def navigate_tiles(truth, draws, settings, out, tiles):
-    """All tiles (rows of ``tiles``: int64[n_tiles, LANES] draw indices, -1 = padding) in parallel;
-    the other arguments as :func:`navigate_tile`."""
-    ET = error_epoch_truth(truth.att, truth.vel, truth.pos, truth.enc_nav, settings.enc_model, truth.dth.shape[0],
-                           settings.err_every, settings.ts_every)
-    for t in prange(tiles.shape[0]):
+@njit
+def navigate_tiles(truth, draws, settings, out, ET, tiles, first, stop):
+    """Tiles ``first`` to ``stop - 1`` (rows of ``tiles``: int64[n_tiles, LANES] draw indices, -1 =
+    padding), one after the other; ET: ``error_epoch_truth`` of the truth and settings; the other
+    arguments as :func:`navigate_tile`.
+
+    A tile writes only its own draws' outputs, so threads may run disjoint spans of the same call side
+    by side (the kernels release the GIL); ``run.navigate_draws`` hands the tiles out one at a time.
+    """
+    for t in range(first, stop):
         navigate_tile(truth, draws, settings, out, ET, tiles[t])
