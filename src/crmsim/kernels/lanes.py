@@ -635,7 +635,7 @@ def navigate_tile(truth, draws, settings, out, ET, lane_draw):
                 NTS[j] = 1
 
     c23 = 2.0 / 3.0
-    i_ev = 0
+    i_ev = np.int64(0)           # not the literal 0: numba would compile _lane_errors for Literal[int](0) too
     n_ep = 0
     k = 0
     while k < n:

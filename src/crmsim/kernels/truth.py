@@ -111,10 +111,13 @@ def ballistic_integrate(V0, pos0, h, n_max, model, bp, vel, pos):
     k3 = np.empty(6)
     k4 = np.empty(6)
     tmp = np.empty(6)
-    y[0:3] = V0
-    y[3:6] = pos0
-    vel[0, :] = V0
-    pos[0, :] = pos0
+    # element loops, not slice assignments: numba compiles a slice assignment's shape check with its
+    # formatted error message, whose string machinery costs seconds of every cold compile
+    for i in range(3):
+        y[i] = V0[i]
+        y[3 + i] = pos0[i]
+        vel[0, i] = V0[i]
+        pos[0, i] = pos0[i]
     h0 = pos0[2]
     for k in range(n_max):
         _ballistic_deriv(y, model, bp, k1)
@@ -136,8 +139,9 @@ def ballistic_integrate(V0, pos0, h, n_max, model, bp, vel, pos):
             return k, (k + frac) * h
         for i in range(6):
             y[i] = tmp[i]
-        vel[k + 1, :] = y[0:3]
-        pos[k + 1, :] = y[3:6]
+        for i in range(3):
+            vel[k + 1, i] = y[i]
+            pos[k + 1, i] = y[3 + i]
     return n_max, -1.0
 
 
@@ -702,7 +706,8 @@ def _ballistic_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, n, i
         sl, cl, rho = math.sin(pos[k, 0]), math.cos(pos[k, 0]), air_density(pos[k, 2], bp)
         Vd[0], Vd[1], Vd[2] = _ballistic_accel_sc(vel[k, 0], vel[k, 1], vel[k, 2], sl, cl, pos[k, 2], rho, model, bp)
         _velocity_attitude(t, vel[k], Vd, bp, euler, erate)
-        att[k, :] = euler
+        for i in range(3):
+            att[k, i] = euler[i]
         for i in range(3):
             samp[_S_VEL + i, k] = vel[k, i]
             samp[_S_ACC + i, k] = Vd[i]
@@ -720,8 +725,12 @@ def _gather_samples(piece_k, p0, m, samp, rows, blk):
     if _one_piece_each(piece_k, p0, m):     # then k = k0 + c: copies of contiguous runs
         k0 = piece_k[p0]
         for j in range(rows):
-            blk[(_PK + 2 * j) * _W: (_PK + 2 * j) * _W + m] = samp[j, k0:k0 + m]
-            blk[(_PK + 2 * j + 1) * _W: (_PK + 2 * j + 1) * _W + m] = samp[j, k0 + 1:k0 + m + 1]
+            b0 = (_PK + 2 * j) * _W
+            b1 = (_PK + 2 * j + 1) * _W
+            for c in range(m):
+                blk[b0 + c] = samp[j, k0 + c]
+            for c in range(m):
+                blk[b1 + c] = samp[j, k0 + 1 + c]
         return
     for j in range(rows):
         for c in range(m):
@@ -941,7 +950,9 @@ def generate_truth(motion, h, n, model, prog_a, prog_b, decoupled, track_given, 
                       0.0, att[0, 1], enc, 0)
         state = np.array([pos0[0], pos0[1], pos0[2], vel[0, 0], vel[0, 1], vel[0, 2], sl0, cl0])
         mid_rows, node_rows = _A_NODE, _N_ANG
-        roll_rate_max = np.max(np.abs(motion.seg_rate[:, 1]))
+        roll_rate_max = 0.0              # a loop, not np.max(np.abs(...)): those two compile for a second
+        for i in range(motion.seg_rate.shape[0]):
+            roll_rate_max = max(roll_rate_max, abs(motion.seg_rate[i, 1]))
     else:
         gamma0 = bp[BP_GAMMA0]
         _ballistic_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, n, idx, out, samp, track_given)
