@@ -91,3 +91,35 @@ def test_bad_config_names_the_key(mutate, field):
         config.validate_config(cfg)
         plan.expand_config(cfg)
     assert field in ei.value.field
+
+
+def _reference_order(frame):
+    """The canonical order by a plain stable sort (what sort_plan did before it looked for sorted input)."""
+    key = frame.assign(_dur=frame.duration_s.fillna(-1.0))
+    return frame.loc[key.sort_values(plan.PLAN_ORDER, kind="mergesort").index].reset_index(drop=True)
+
+
+def test_sort_plan_equals_a_full_stable_sort_on_sorted_shuffled_and_tied_rows():
+    cfg = config.load_config("config/test.yaml")
+    table = pd.concat([plan.expand_study(cfg, s) for s in cfg["studies"]], ignore_index=True)
+    rng = np.random.default_rng(3)
+    canonical = _reference_order(table)
+    swapped = canonical.copy()
+    swapped.iloc[[5, 6]] = swapped.iloc[[6, 5]].to_numpy()            # one adjacent pair out of order
+    tied = canonical.copy()
+    tied["run_id"] = "same"                                            # ties on every key: kept in place
+    settings = canonical.groupby(["study", "trajectory", "scheme", "omega_r1_dps", "omega_r2_dps"], sort=False)
+    blocks_reversed = pd.concat([rows for _, rows in settings][::-1], ignore_index=True)
+    cases = {"sorted": canonical, "blocks reversed": blocks_reversed, "as expanded": table,
+             "shuffled": table.sample(frac=1.0, random_state=rng.integers(1 << 31)), "one swap": swapped, "tied": tied.iloc[::-1], "categories": canonical.astype({"scheme": "category"}),
+             "reversed categories": canonical.astype({"scheme": pd.CategoricalDtype(
+                 sorted(canonical.scheme.unique(), reverse=True))}),
+             "a missing draw": canonical.astype({"draw": float}).assign(draw=lambda f: f.draw.where(f.index != 3)),
+             "Python strings": canonical.astype({"trajectory": object, "run_id": object}),
+             "Python strings, swapped": swapped.astype({"trajectory": object, "run_id": object})}
+    for name, frame in cases.items():
+        pd.testing.assert_frame_equal(plan.sort_plan(frame), _reference_order(frame), obj=name)
+    # the blocks' own order is what is found without a full sort; rows out of order inside a block are not
+    blocks = plan._order_of_blocks(table.assign(_dur=table.duration_s.fillna(-1.0)))
+    assert blocks is not None and not np.array_equal(blocks, np.arange(len(table)))
+    assert plan._order_of_blocks(swapped.assign(_dur=swapped.duration_s.fillna(-1.0))) is None

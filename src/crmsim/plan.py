@@ -221,14 +221,103 @@ def estimated_samples(plan: pd.DataFrame) -> np.ndarray:
     return out
 
 
+PLAN_ORDER = ["study", "trajectory", "scheme", "omega_r1_dps", "omega_r2_dps", "earth", "rate_hz", "_dur", "spin",
+              "scheme_options", "imu_model", "draw", "run_id"]     # _dur: duration_s, the own length (NaN) first
+_BLOCK_KEYS = PLAN_ORDER[:-2]          # a setting and IMU model: expand_study emits its draws together, in order
+
+
 def sort_plan(plan: pd.DataFrame) -> pd.DataFrame:
     """Canonical order: by setting, then IMU model and draw (chunks then share truths)."""
     key = plan.assign(_dur=plan.duration_s.fillna(-1.0))
-    order = key.sort_values(["study", "trajectory", "scheme", "omega_r1_dps", "omega_r2_dps", "earth", "rate_hz",
-                             "_dur", "spin", "scheme_options", "imu_model", "draw", "run_id"], kind="mergesort").index
-    if order.equals(plan.index):
+    rows = _order_of_blocks(key)
+    if rows is None:
+        rows = key.reset_index(drop=True).sort_values(PLAN_ORDER, kind="mergesort").index.to_numpy()
+    if np.array_equal(rows, np.arange(len(plan))):
         return plan.reset_index(drop=True)      # already in order (batch results are): skip the copy
-    return plan.loc[order].reset_index(drop=True)
+    return plan.iloc[rows].reset_index(drop=True)
+
+
+def _order_of_blocks(key: pd.DataFrame) -> np.ndarray | None:
+    """The row positions of ``key.sort_values(PLAN_ORDER, kind="mergesort")``, found by moving whole blocks:
+    runs of rows equal on _BLOCK_KEYS whose draws (and run ids) are already in order, as expand_study and
+    a chunked plan have them.  None where that does not give the sort's order (a missing key, a block's
+    rows out of order, two blocks of the same setting and model): the caller then sorts.
+
+    A sort factorises every key column of every row, a second for a plan of half a million runs; here the
+    rows are compared with their neighbours and only the blocks' first rows are sorted."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    n = len(key)
+    if n < 2:
+        return np.arange(n)
+    columns = {}
+    for col in PLAN_ORDER:
+        values = key[col]
+        if values.isna().any():
+            return None
+        if isinstance(values.dtype, pd.CategoricalDtype):
+            values = values.cat.codes                # a sort orders categories by their codes
+        if pd.api.types.is_numeric_dtype(values.dtype):
+            columns[col] = values.to_numpy()
+        elif pd.api.types.is_string_dtype(values.dtype):
+            # compared in Arrow: UTF-8 byte order is code point order, the order of a sort of strings
+            try:
+                columns[col] = pa.array(values, type=pa.large_string())
+            except (pa.ArrowInvalid, pa.ArrowTypeError):
+                return None
+        else:
+            return None
+
+    def next_vs_this(col, where):
+        """(next row < this row, next row != this row) for the neighbour pairs ``where``."""
+        v = columns[col]
+        if isinstance(v, np.ndarray):
+            this, nxt = v[:-1][where], v[1:][where]
+            return nxt < this, nxt != this
+        mask = pa.array(where)
+        this, nxt = v.slice(0, n - 1).filter(mask), v.slice(1).filter(mask)
+        return (pc.less(nxt, this).to_numpy(zero_copy_only=False),
+                pc.not_equal(nxt, this).to_numpy(zero_copy_only=False))
+
+    tied = np.ones(n - 1, dtype=bool)               # rows i, i + 1 in one block so far
+    for col in _BLOCK_KEYS:
+        _, differ = next_vs_this(col, tied)
+        tied[np.flatnonzero(tied)[differ]] = False
+    starts = np.concatenate([[0], np.flatnonzero(~tied) + 1])
+    for col in PLAN_ORDER[len(_BLOCK_KEYS):]:       # inside a block, the draws and run ids in order
+        if not tied.any():
+            break
+        later, differ = next_vs_this(col, tied)
+        if later.any():
+            return None
+        tied[np.flatnonzero(tied)[differ]] = False
+    firsts = key.iloc[starts][_BLOCK_KEYS].reset_index(drop=True)
+    block_order = firsts.sort_values(_BLOCK_KEYS, kind="mergesort").index.to_numpy()   # stable: ties in place
+    lengths = np.diff(np.concatenate([starts, [n]]))
+    # blocks of one setting and model (a sequential study's rounds) follow each other in their order here:
+    # that is the sort's order only if each one's draws come after the last draw of the one before
+    ordered = firsts.iloc[block_order].reset_index(drop=True)
+    same_as_before = np.flatnonzero(ordered.iloc[1:].reset_index(drop=True).eq(ordered.iloc[:-1].reset_index(
+        drop=True)).all(axis=1).to_numpy()) + 1
+    last_before = starts[block_order[same_as_before - 1]] + lengths[block_order[same_as_before - 1]] - 1
+    first_after = starts[block_order[same_as_before]]
+    undecided = np.ones(len(same_as_before), dtype=bool)
+    for col in PLAN_ORDER[len(_BLOCK_KEYS):]:
+        v = columns[col]
+        if isinstance(v, np.ndarray):
+            this, nxt = v[last_before[undecided]], v[first_after[undecided]]
+            later, differ = nxt < this, nxt != this
+        else:
+            this, nxt = v.take(pa.array(last_before[undecided])), v.take(pa.array(first_after[undecided]))
+            later = pc.less(nxt, this).to_numpy(zero_copy_only=False)
+            differ = pc.not_equal(nxt, this).to_numpy(zero_copy_only=False)
+        if later.any():
+            return None
+        undecided[np.flatnonzero(undecided)[differ]] = False
+    block_rows = np.repeat(starts[block_order] - np.concatenate([[0], np.cumsum(lengths[block_order])[:-1]]),
+                           lengths[block_order])
+    return np.arange(n) + block_rows
 
 
 CHUNK_GROUP_COLUMNS = ["trajectory", "imu_model", "omega_r1_dps"]
