@@ -150,8 +150,12 @@ def expand_study(cfg: dict, study: str) -> pd.DataFrame:
     ts_draws = int(ts.get("draws", 0))
     ts_traj = set(ts.get("trajectories", _as_list("trajectories", st["trajectories"])))
     seed = int(cfg["seed"])
-    # column by column, a setting's draws at a time: a row per dict would hold ~1 kB per run
-    columns: dict[str, list] = {c: [] for c in PLAN_COLUMNS}
+    # a row per setting and model, then repeated for its draws: a row per dict would hold ~1 kB per run, and
+    # building the columns from lists of a value per run takes pandas a second on a large plan
+    per_draw = ("draw", "run_id", "timeseries")
+    settings: dict[str, list] = {c: [] for c in PLAN_COLUMNS if c not in per_draw}
+    ids: list[str] = []
+    timeseries = []
     for traj in _as_list(f"studies.{study}.trajectories", st["trajectories"]):
         dur = durations.get(traj, float("nan")) if isinstance(durations, dict) else float(durations)
         for i, entry in enumerate(_as_list(f"studies.{study}.schemes", st["schemes"])):
@@ -163,13 +167,18 @@ def expand_study(cfg: dict, study: str) -> pd.DataFrame:
                                 earth=st.get("earth", cfg["earth"]),
                                 rate_hz=float(st.get("rate_hz", cfg["rate_hz"])), duration_s=float(dur),
                                 spin=st.get("spin", cfg["spin"]), scheme_options=opts, timeseries=False)
-                    per_draw = {"draw": range(draws), "run_id": run_ids(base, digests[m], range(draws)),
-                                "timeseries": [d < ts_draws and traj in ts_traj for d in range(draws)]}
-                    for c, values in columns.items():
-                        values.extend(per_draw[c] if c in per_draw else [base[c]] * draws)
-    df = pd.DataFrame(columns, columns=PLAN_COLUMNS)
-    df = df.drop_duplicates("run_id").reset_index(drop=True)
-    return df
+                    for c, values in settings.items():
+                        values.append(base[c])
+                    ids.extend(run_ids(base, digests[m], range(draws)))
+                    timeseries.append(np.arange(draws) < (ts_draws if traj in ts_traj else 0))
+    n_settings = len(settings["study"])
+    if n_settings == 0 or draws < 1:
+        return pd.DataFrame({c: [] for c in PLAN_COLUMNS})
+    df = pd.DataFrame(settings).take(np.repeat(np.arange(n_settings), draws)).reset_index(drop=True)
+    df["draw"] = np.tile(np.arange(draws, dtype=np.int64), n_settings)
+    df["run_id"] = ids
+    df["timeseries"] = np.concatenate(timeseries)
+    return df[PLAN_COLUMNS].drop_duplicates("run_id").reset_index(drop=True)
 
 
 def count_runs(cfg: dict, study: str) -> int:
