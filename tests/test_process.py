@@ -60,3 +60,38 @@ def test_fork_processes_one_per_item_at_most_and_one_without_fork(monkeypatch):
     assert process.fork_processes(0, 3) == 1
     monkeypatch.setattr(multiprocessing, "get_all_start_methods", lambda: ["spawn"])
     assert process.fork_processes(2, 9) == 1
+
+
+def test_share_out_gives_the_next_task_to_whichever_thread_is_free():
+    import threading
+    import time
+
+    main = threading.get_ident()
+    done = []
+
+    def task(i):
+        done.append((i, threading.get_ident() == main))
+        time.sleep(0.005 if threading.get_ident() == main else 0.05)    # the helper's core is slow
+
+    process.share_out(task, 40, threads=2)
+    assert sorted(i for i, _ in done) == list(range(40))                 # every task once
+    by_main = sum(on_main for _, on_main in done)
+    assert 40 - by_main >= 1 and by_main > 3 * (40 - by_main)           # an even split would be 20 and 20
+
+
+def test_share_out_stops_at_a_failing_task_and_raises_it():
+    import threading
+
+    started = []
+    lock = threading.Lock()
+
+    def task(i):
+        with lock:
+            started.append(i)
+        if i == 3:
+            raise ValueError("task 3")
+
+    with pytest.raises(ValueError, match="task 3"):
+        process.share_out(task, 1000, threads=2)
+    assert len(started) < 1000
+

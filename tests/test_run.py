@@ -264,40 +264,6 @@ def test_too_many_switches_within_one_sample_is_a_config_error(stationary):
         run.build_truth(stationary, sch, 1000.0, 0.01)
 
 
-def test_tiles_go_to_whichever_thread_is_free():
-    import threading
-    import time
-
-    main = threading.get_ident()
-    done = []
-
-    def task(i):
-        done.append((i, threading.get_ident() == main))
-        time.sleep(0.005 if threading.get_ident() == main else 0.05)    # the helper's core is slow
-
-    run.share_out(task, 40, threads=2)
-    assert sorted(i for i, _ in done) == list(range(40))                 # every tile once
-    by_main = sum(on_main for _, on_main in done)
-    assert 40 - by_main >= 1 and by_main > 3 * (40 - by_main)           # an even split would be 20 and 20
-
-
-def test_a_failing_tile_stops_the_others_and_is_raised():
-    import threading
-
-    started = []
-    lock = threading.Lock()
-
-    def task(i):
-        with lock:
-            started.append(i)
-        if i == 3:
-            raise ValueError("tile 3")
-
-    with pytest.raises(ValueError, match="tile 3"):
-        run.share_out(task, 1000, threads=2)
-    assert len(started) < 1000
-
-
 def test_navigating_on_two_threads_equals_one_thread(stationary):
     import numba
 

@@ -1,5 +1,6 @@
 """Process-level settings for crmsim's short-lived worker processes (a workflow chunk job, the CLI),
-and :func:`forked_map`, which spreads independent pieces of one job over forked processes.
+:func:`forked_map`, which spreads independent pieces of one job over forked processes, and
+:func:`share_out`, which hands pieces that release the GIL to threads as they become free.
 
 A chunk job imports pandas, pyarrow and numba and loads the compiled kernels:
 a heap of some hundred thousand long-lived container objects.  CPython's
@@ -70,3 +71,32 @@ def forked_map(task: Callable[[int], object], n_items: int, processes: int = 1) 
             return list(pool.map(_run_forked, range(n_items)))
     finally:
         _FORKED_TASK = None
+
+
+def share_out(task, n: int, threads: int) -> None:
+    """``task(i)`` for i = 0 .. n-1, each once, on ``threads`` threads (this one among them), each taking
+    the next i as soon as it is done with one.  For tasks that release the GIL.  If a task raises, the
+    threads take no more tasks, and the first exception is raised here once every thread has stopped."""
+    import itertools
+    import threading
+
+    next_index = itertools.count()                    # next() on it is atomic under the GIL
+    failures = []
+
+    def work():
+        try:
+            for i in iter(next_index.__next__, None):
+                if i >= n or failures:                # done, or another thread has failed: stop early
+                    return
+                task(i)
+        except BaseException as exc:                  # re-raised in the calling thread
+            failures.append(exc)
+
+    helpers = [threading.Thread(target=work, daemon=True) for _ in range(threads - 1)]
+    for h in helpers:
+        h.start()
+    work()
+    for h in helpers:
+        h.join()
+    if failures:
+        raise failures[0]

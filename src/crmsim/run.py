@@ -21,6 +21,7 @@ from .kernels import lanes as klanes
 from .kernels import records as krec
 from .kernels import truth as ktruth
 from .platform import Scheme
+from .process import share_out
 from .trajectory import Trajectory
 from .warmup import run_lanes_from_cache, start_lanes_compile
 
@@ -441,40 +442,11 @@ def _navigate_tiles(args: tuple) -> None:
         share_out(lambda t: kernel(*args, t, t + 1), n_tiles, threads)   # releases the GIL as it navigates
 
 
-def share_out(task, n: int, threads: int) -> None:
-    """``task(i)`` for i = 0 .. n-1, each once, on ``threads`` threads (this one among them), each taking
-    the next i as soon as it is done with one.  For tasks that release the GIL.  If a task raises, the
-    threads take no more tasks, and the first exception is raised here once every thread has stopped."""
-    import itertools
-    import threading
-
-    next_index = itertools.count()                    # next() on it is atomic under the GIL
-    failures = []
-
-    def work():
-        try:
-            for i in iter(next_index.__next__, None):
-                if i >= n or failures:                # done, or another thread has failed: stop early
-                    return
-                task(i)
-        except BaseException as exc:                  # re-raised in the calling thread
-            failures.append(exc)
-
-    helpers = [threading.Thread(target=work, daemon=True) for _ in range(threads - 1)]
-    for h in helpers:
-        h.start()
-    work()
-    for h in helpers:
-        h.join()
-    if failures:
-        raise failures[0]
-
-
 def lane_kernel_args(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz: float | None = None,
                      divergence_bound_m: float = DEFAULT_DIVERGENCE_M, error_rate_hz: float = DEFAULT_ERROR_RATE_HZ,
                      enc_nav: np.ndarray | None = None, epoch_truth: bool = True) -> tuple[tuple, LaneResults]:
-    """The arguments of ``kernels.lanes.navigate_tiles`` for ``navigate_draws`` but the span of tiles (every
-    tile is ``(0, tiles.shape[0])``), and the results they fill.
+    """The arguments of ``kernels.lanes.navigate_tiles`` for ``navigate_draws``, all but the span of tiles
+    to run (``first, stop``; every tile: ``0, tiles.shape[0]``), and the results they fill.
 
     epoch_truth False: a placeholder of the right type for what the error epochs need of the truth, for
     looking the kernel up in numba's cache without running (or compiling) the kernel that computes it."""
