@@ -249,8 +249,9 @@ def sort_plan(plan: pd.DataFrame) -> pd.DataFrame:
 def _order_of_blocks(key: pd.DataFrame) -> np.ndarray | None:
     """The row positions of ``key.sort_values(PLAN_ORDER, kind="mergesort")``, found by moving whole blocks:
     runs of rows equal on _BLOCK_KEYS whose draws (and run ids) are already in order, as expand_study and
-    a chunked plan have them.  None where that does not give the sort's order (a missing key, a block's
-    rows out of order, two blocks of the same setting and model): the caller then sorts.
+    a chunked plan have them; blocks of the same setting and model (a sequential study's rounds) must also
+    have their draws in order across blocks.  None where that does not give the sort's order (a missing
+    key, rows out of order): the caller then sorts.
 
     A sort factorises every key column of every row, a second for a plan of half a million runs; here the
     rows are compared with their neighbours and only the blocks' first rows are sorted."""
@@ -278,55 +279,47 @@ def _order_of_blocks(key: pd.DataFrame) -> np.ndarray | None:
         else:
             return None
 
-    def next_vs_this(col, where):
-        """(next row < this row, next row != this row) for the neighbour pairs ``where``."""
+    def compare(col, first, second):
+        """(row second[i] < row first[i], row second[i] != row first[i]) in column ``col``."""
         v = columns[col]
         if isinstance(v, np.ndarray):
-            this, nxt = v[:-1][where], v[1:][where]
-            return nxt < this, nxt != this
-        mask = pa.array(where)
-        this, nxt = v.slice(0, n - 1).filter(mask), v.slice(1).filter(mask)
-        return (pc.less(nxt, this).to_numpy(zero_copy_only=False),
-                pc.not_equal(nxt, this).to_numpy(zero_copy_only=False))
+            a, b = v[first], v[second]
+            return b < a, b != a
+        a, b = v.take(pa.array(first)), v.take(pa.array(second))
+        return pc.less(b, a).to_numpy(zero_copy_only=False), pc.not_equal(b, a).to_numpy(zero_copy_only=False)
 
-    tied = np.ones(n - 1, dtype=bool)               # rows i, i + 1 in one block so far
-    for col in _BLOCK_KEYS:
-        _, differ = next_vs_this(col, tied)
-        tied[np.flatnonzero(tied)[differ]] = False
-    starts = np.concatenate([[0], np.flatnonzero(~tied) + 1])
-    for col in PLAN_ORDER[len(_BLOCK_KEYS):]:       # inside a block, the draws and run ids in order
-        if not tied.any():
-            break
-        later, differ = next_vs_this(col, tied)
-        if later.any():
-            return None
-        tied[np.flatnonzero(tied)[differ]] = False
+    def ties(first, second, cols, in_order=False):
+        """Which pairs (first[i], second[i]) are equal on ``cols``; None if ``in_order`` and a second row
+        comes before its first row in the sort's order."""
+        tied = np.ones(len(first), dtype=bool)
+        for col in cols:
+            undecided = np.flatnonzero(tied)
+            if not len(undecided):
+                break
+            before, differ = compare(col, first[undecided], second[undecided])
+            if in_order and before.any():
+                return None
+            tied[undecided[differ]] = False
+        return tied
+
+    rows = np.arange(n - 1)
+    same_block = ties(rows, rows + 1, _BLOCK_KEYS)
+    starts = np.concatenate([[0], np.flatnonzero(~same_block) + 1])
+    lengths = np.diff(np.concatenate([starts, [n]]))
+    inside = rows[same_block]
+    if ties(inside, inside + 1, PLAN_ORDER[len(_BLOCK_KEYS):], in_order=True) is None:
+        return None
     firsts = key.iloc[starts][_BLOCK_KEYS].reset_index(drop=True)
     block_order = firsts.sort_values(_BLOCK_KEYS, kind="mergesort").index.to_numpy()   # stable: ties in place
-    lengths = np.diff(np.concatenate([starts, [n]]))
-    # blocks of one setting and model (a sequential study's rounds) follow each other in their order here:
-    # that is the sort's order only if each one's draws come after the last draw of the one before
-    ordered = firsts.iloc[block_order].reset_index(drop=True)
-    same_as_before = np.flatnonzero(ordered.iloc[1:].reset_index(drop=True).eq(ordered.iloc[:-1].reset_index(
-        drop=True)).all(axis=1).to_numpy()) + 1
-    last_before = starts[block_order[same_as_before - 1]] + lengths[block_order[same_as_before - 1]] - 1
-    first_after = starts[block_order[same_as_before]]
-    undecided = np.ones(len(same_as_before), dtype=bool)
-    for col in PLAN_ORDER[len(_BLOCK_KEYS):]:
-        v = columns[col]
-        if isinstance(v, np.ndarray):
-            this, nxt = v[last_before[undecided]], v[first_after[undecided]]
-            later, differ = nxt < this, nxt != this
-        else:
-            this, nxt = v.take(pa.array(last_before[undecided])), v.take(pa.array(first_after[undecided]))
-            later = pc.less(nxt, this).to_numpy(zero_copy_only=False)
-            differ = pc.not_equal(nxt, this).to_numpy(zero_copy_only=False)
-        if later.any():
-            return None
-        undecided[np.flatnonzero(undecided)[differ]] = False
-    block_rows = np.repeat(starts[block_order] - np.concatenate([[0], np.cumsum(lengths[block_order])[:-1]]),
-                           lengths[block_order])
-    return np.arange(n) + block_rows
+    # blocks of one setting and model now follow each other in their order in the plan: the sort's order
+    # only if each one's draws come after the last draw of the one before
+    first_rows = starts[block_order]
+    last_rows = first_rows + lengths[block_order] - 1
+    joins = np.flatnonzero(ties(first_rows[:-1], first_rows[1:], _BLOCK_KEYS))
+    if ties(last_rows[joins], first_rows[joins + 1], PLAN_ORDER[len(_BLOCK_KEYS):], in_order=True) is None:
+        return None
+    moved_by = first_rows - np.concatenate([[0], np.cumsum(lengths[block_order])[:-1]])
+    return np.arange(n) + np.repeat(moved_by, lengths[block_order])
 
 
 CHUNK_GROUP_COLUMNS = ["trajectory", "imu_model", "omega_r1_dps"]
