@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import importlib.abc
+import sys
 from pathlib import Path
 
 import numba
@@ -47,6 +49,40 @@ def _kernel_cache():
         yield
     finally:
         numba.config.CACHE_DIR = saved
+
+
+class _HideScipyLinalg(importlib.abc.MetaPathFinder):
+    """An import finder under which ``import scipy.linalg`` (and its submodules) fails."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name == "scipy.linalg" or name.startswith("scipy.linalg."):
+            raise ModuleNotFoundError(f"{name} is not imported while numba's array functions load")
+        return None
+
+
+def _import_numba_array_functions() -> None:
+    """Import numba's array implementations (``numba.np.arraymath``) without scipy.linalg.
+
+    A process that runs a kernel, even one loaded from the cache, first has numba import all
+    its implementations, and ``numba.np.arraymath`` imports scipy.linalg there to learn whether a
+    BLAS is available: about 0.2 s of every workflow job (docs/performance.md, section 4), for a
+    library no kernel uses (they call no np.dot, np.linalg or np.correlate).  Imported with
+    scipy.linalg hidden, numba records that it has no BLAS, which only its compiled
+    np.correlate and np.convolve consult (they then loop instead of calling BLAS); np.dot and
+    np.linalg look for BLAS again when they are compiled, when scipy.linalg imports as usual.
+    Nothing is hidden where scipy.linalg or numba's array functions are imported already.
+    """
+    if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules:
+        return
+    finder = _HideScipyLinalg()
+    sys.meta_path.insert(0, finder)
+    try:
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        sys.meta_path.remove(finder)
+
+
+_import_numba_array_functions()
 
 
 def njit(*args, **kwargs):
