@@ -84,13 +84,13 @@ def test_a_cold_lane_kernel_is_compiled_by_another_process_first(monkeypatch):
     monkeypatch.setattr(warmup, "_group_process", lambda name: calls.append(name) or Done())
     monkeypatch.setattr("crmsim._jit.in_cache", lambda dispatcher, args: False)
     kernel = lambda *args: calls.append(("kernel", args)) or "ran"         # noqa: E731
-    assert warmup.lanes_from_cache(kernel, (1, 2)) is kernel
-    assert calls == ["lanes", "compiled elsewhere"]                        # compiled there, not run here
+    assert warmup.run_lanes_from_cache(kernel, 1, 2) == "ran"
+    assert calls == ["lanes", "compiled elsewhere", ("kernel", (1, 2))]
     calls.clear()
-    assert warmup.lanes_from_cache(kernel, (4,)) is kernel and calls == []   # looked once
+    assert warmup.run_lanes_from_cache(kernel, 4) == "ran" and calls == [("kernel", (4,))]   # looked once
     monkeypatch.setattr(warmup, "_lanes_ready", False)
     monkeypatch.setattr(warmup, "_compiling_lanes", True)                  # compile_lanes: compile here
-    assert warmup.lanes_from_cache(kernel, (3,)) is kernel and calls == []
+    assert warmup.run_lanes_from_cache(kernel, 3) == "ran" and calls == [("kernel", (4,)), ("kernel", (3,))]
 
 
 def test_a_navigating_process_runs_the_lane_kernel_loaded_from_the_cache():
@@ -99,7 +99,7 @@ def test_a_navigating_process_runs_the_lane_kernel_loaded_from_the_cache():
 
     run.simulate(trajectory.load_trajectory("stationary"), platform.make_scheme("crm", 60, k=2),
                  imu.load_imu_spec("paper_table1"), duration=0.05)
-    stats = klanes.navigate_tile.stats
+    stats = klanes.navigate_tiles.stats
     assert sum(stats.cache_hits.values()) >= 1 and sum(stats.cache_misses.values()) == 0
 
 
@@ -109,7 +109,7 @@ def test_every_kernel_caches_in_a_folder_named_after_all_kernel_sources(tmp_path
     from crmsim import _jit
     from crmsim.kernels import ins, lanes, rng, truth
 
-    for kernel in (lanes.navigate_tile, truth.generate_truth, ins.navigate, rng.fill_normals):
+    for kernel in (lanes.navigate_tiles, truth.generate_truth, ins.navigate, rng.fill_normals):
         assert kernel._cache.cache_path.startswith(_jit.KERNEL_CACHE_DIR + "/"), kernel
     # a change in any kernel source, not only in the file of the function cached, names another folder
     copy = tmp_path / "crmsim"

@@ -23,7 +23,7 @@ from .kernels import truth as ktruth
 from .platform import Scheme
 from .process import share_out
 from .trajectory import Trajectory
-from .warmup import lanes_from_cache, start_lanes_compile
+from .warmup import run_lanes_from_cache, start_lanes_compile
 
 DEFAULT_RATE_HZ = 1000.0
 DEFAULT_DIVERGENCE_M = 1.0e6
@@ -423,7 +423,7 @@ def navigate_draws(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz: 
 
 
 def _navigate_tiles(args: tuple) -> None:
-    """Run ``kernels.lanes.navigate_tile`` on every tile of ``args`` (``lane_kernel_args``) on
+    """Run ``kernels.lanes.navigate_tiles`` over every tile of ``args`` (``lane_kernel_args``) on
     ``numba.get_num_threads()`` threads, which take the next tile as they finish one.
 
     Handed out one at a time, not split evenly in advance: on a shared host one core is often slower
@@ -432,24 +432,21 @@ def _navigate_tiles(args: tuple) -> None:
     """
     import numba
 
-    *common, tiles = args
-    n_tiles = tiles.shape[0]
-    if n_tiles == 0:
-        return
-    kernel = lanes_from_cache(klanes.navigate_tile, (*common, tiles[0]))
+    kernel = klanes.navigate_tiles
+    n_tiles = args[-1].shape[0]
+    run_lanes_from_cache(kernel, *args, 0, 0)          # an empty span: the kernel loaded from the cache
     threads = min(numba.get_num_threads(), n_tiles)
     if threads <= 1:
-        for t in range(n_tiles):
-            kernel(*common, tiles[t])
+        kernel(*args, 0, n_tiles)
     else:
-        share_out(lambda t: kernel(*common, tiles[t]), n_tiles, threads)   # releases the GIL as it navigates
+        share_out(lambda t: kernel(*args, t, t + 1), n_tiles, threads)   # releases the GIL as it navigates
 
 
 def lane_kernel_args(truth: Truth, draws: list, ts_mask=None, timeseries_rate_hz: float | None = None,
                      divergence_bound_m: float = DEFAULT_DIVERGENCE_M, error_rate_hz: float = DEFAULT_ERROR_RATE_HZ,
                      enc_nav: np.ndarray | None = None, epoch_truth: bool = True) -> tuple[tuple, LaneResults]:
-    """The arguments of ``kernels.lanes.navigate_tile`` for ``navigate_draws``, with the whole table of
-    tiles (int64[n_tiles, LANES] draw indices, -1 = padding) in place of one tile, and the results they fill.
+    """The arguments of ``kernels.lanes.navigate_tiles`` for ``navigate_draws``, all but the span of tiles
+    to run (``first, stop``; every tile: ``0, tiles.shape[0]``), and the results they fill.
 
     epoch_truth False: a placeholder of the right type for what the error epochs need of the truth, for
     looking the kernel up in numba's cache without running (or compiling) the kernel that computes it."""

@@ -11,7 +11,7 @@ The lane kernel is compiled on a synthetic truth (arrays of the types and
 layouts ``run.build_truth`` makes), so it needs no truth kernel.
 
 A process that navigates loads the lane kernel from the cache and leaves its
-compilation to a fresh process (``lanes_from_cache``): where the lane kernel
+compilation to a fresh process (``run_lanes_from_cache``): where the lane kernel
 was compiled, it runs its noise generator about four times slower than where
 it was loaded (docs/performance.md, section 4).
 """
@@ -73,13 +73,13 @@ def compile_lanes() -> float:
 _compiling_lanes = False        # compile_lanes is running: the lane kernel compiles here
 _lanes_process = None           # the process compiling the lane kernel for this one (start_lanes_compile)
 _lanes_checked = False          # start_lanes_compile has looked at the cache once in this process
-_lanes_ready = False            # lanes_from_cache has made sure of the cached kernel in this process
+_lanes_ready = False            # run_lanes_from_cache has made sure of the cached kernel in this process
 
 
 def start_lanes_compile() -> bool:
     """Where numba's cache lacks the lane kernel, start compiling it in a fresh process now, so that it
     compiles while this process builds its truths (the truth kernels compile here, side by side with
-    it); ``lanes_from_cache`` waits for it.  For entry points that will navigate (a batch, a single
+    it); ``run_lanes_from_cache`` waits for it.  For entry points that will navigate (a batch, a single
     run); True if a process was started."""
     global _lanes_process, _lanes_checked
     from . import run
@@ -89,8 +89,8 @@ def start_lanes_compile() -> bool:
     if _compiling_lanes or _lanes_checked:
         return False
     _lanes_checked = True
-    *common, tiles = run.lane_kernel_args(_synthetic_truth(), _synthetic_draws(), epoch_truth=False)[0]
-    if in_cache(klanes.navigate_tile, (*common, tiles[0])):
+    args, _ = run.lane_kernel_args(_synthetic_truth(), _synthetic_draws(), epoch_truth=False)
+    if in_cache(klanes.navigate_tiles, (*args, 0, 0)):
         return False
     # its output is not read: a process that exits before it navigates (an error in its input) leaves the
     # compile to finish for the next one, and the child must not write to a pipe nobody reads any more
@@ -98,16 +98,15 @@ def start_lanes_compile() -> bool:
     return True
 
 
-def lanes_from_cache(kernel, args: tuple):
-    """``kernel``, the lane navigation kernel, once numba's cache holds its machine code for the types of
-    ``args``: its first call in this process then loads that code.
+def run_lanes_from_cache(kernel, *args):
+    """``kernel(*args)`` for the lane navigation kernel, with machine code loaded from numba's cache.
 
     Where the cache lacks it, a fresh process compiles it first (``python -m crmsim.warmup lanes``), or
     the one ``start_lanes_compile`` started.  In the process that compiles it, the kernel draws its normals
     through the scalar code of the generator's out-of-line functions, not the vectorised copy its cached
     machine code holds (docs/performance.md, section 4): on a 2-core AVX2 machine six normals per
     run-sample took 91 instead of 24 ns.  If that process fails or the cache cannot be written, the
-    kernel compiles here on its first call (a failure then shows its own error)."""
+    kernel compiles here (a failure then shows its own error)."""
     global _lanes_process, _lanes_ready
     from ._jit import in_cache
 
@@ -120,7 +119,7 @@ def lanes_from_cache(kernel, args: tuple):
         if not _compiling_lanes and not in_cache(kernel, args):
             _group_process("lanes").communicate()
         _lanes_ready = not _compiling_lanes
-    return kernel
+    return kernel(*args)
 
 
 def _group_process(name: str, stdout=subprocess.PIPE) -> subprocess.Popen:
@@ -141,7 +140,7 @@ def compile_all(processes: int = 2) -> dict:
 
     processes: how many groups compile at once.  1: one after the other, in this process.  More: every
     group in a fresh interpreter of its own (``python -m crmsim.warmup GROUP``), up to ``processes`` at
-    a time, so that this process holds no kernel it compiled itself (see ``lanes_from_cache``).
+    a time, so that this process holds no kernel it compiled itself (see ``run_lanes_from_cache``).
     Interpreters, not multiprocessing children: a spawned child re-runs the parent's main script, which
     in a Snakemake job is the job itself."""
     if processes <= 1:
@@ -159,7 +158,7 @@ def compile_all(processes: int = 2) -> dict:
 
 
 if __name__ == "__main__":
-    # through the package's module, not this __main__ copy of it: lanes_from_cache reads that module's flag
+    # through the package's module, not this __main__ copy of it: run_lanes_from_cache reads that module's flag
     from crmsim import warmup
 
     print(f"{warmup.GROUPS[sys.argv[1]]():.3f}")

@@ -38,7 +38,7 @@ import numpy as np
 from .._jit import njit
 from .geo import nav_terms, radii, radii_sc
 from .ins import (EP_GM_A_SIG, EP_GM_G_SIG, EP_SIG_AW, EP_SIG_GW, NQ, Q_P3, S_FINAL, S_MAXABS, S_RMS,
-                  STATUS_DIVERGED, encoder_dcm, evaluation_due, markov_step, noise_setup,
+                  STATUS_DIVERGED, encoder_dcm, evaluation_due, init_gauss_markov, markov_step, noise_setup,
                   run_errors, sensor_axis)
 from .rng import STATE_WORDS, normal_pair, normal_pair_from_halves, xoshiro_step
 from .rotation import _R6, _R20, _R30, _R42, _R56, _R72, euler_to_dcm, orthonormalize, platform_dcm, rot_series
@@ -590,14 +590,22 @@ def navigate_tile(truth, draws, settings, out, ET, lane_draw):
         if lane_draw[j] >= 0 and ts_slot[lane_draw[j]] >= 0:
             tile_ts = True
     if has_gm:
-        # stationary start, the first six normals of each stream (as ins.init_gauss_markov draws them),
-        # through the Gauss-Markov rows' own normals function: no scalar generator in this kernel
-        _normals_gm_1(U, F)
+        # stationary start, drawn first from each stream (ins.init_gauss_markov, lane by lane: once per
+        # tile, and a fifth inlined copy of the vector generator would only lengthen the compile)
+        state = np.empty(STATE_WORDS, dtype=np.uint64)
+        z = np.empty(6)
+        gm_g = np.empty(3)
+        gm_a = np.empty(3)
         for j in range(L):
             d = lane_draw[j] if lane_draw[j] >= 0 else d0
+            for w in range(STATE_WORDS):
+                state[w] = U[(R_S + w) * L + j]
+            init_gauss_markov(state, z, ep[d, EP_GM_G_SIG], ep[d, EP_GM_A_SIG], gm_g, gm_a)
+            for w in range(STATE_WORDS):
+                U[(R_S + w) * L + j] = state[w]
             for i in range(3):
-                W[(X_GMG + i) * L + j] = ep[d, EP_GM_G_SIG] * W[(R_Z + 6 + i) * L + j]
-                W[(X_GMA + i) * L + j] = ep[d, EP_GM_A_SIG] * W[(R_Z + 9 + i) * L + j]
+                W[(X_GMG + i) * L + j] = gm_g[i]
+                W[(X_GMA + i) * L + j] = gm_a[i]
 
     # initial state = truth, the same for every lane
     euler_to_dcm(att[0, 0], att[0, 1], att[0, 2], Cbn_true)
@@ -886,3 +894,15 @@ def navigate_tile(truth, draws, settings, out, ET, lane_draw):
         for w in range(STATE_WORDS):
             enc_rngs[d, w] = ENC[j, w]
 
+
+@njit
+def navigate_tiles(truth, draws, settings, out, ET, tiles, first, stop):
+    """Tiles ``first`` to ``stop - 1`` (rows of ``tiles``: int64[n_tiles, LANES] draw indices, -1 =
+    padding), one after the other; ET: ``error_epoch_truth`` of the truth and settings; the other
+    arguments as :func:`navigate_tile`.
+
+    A tile writes only its own draws' outputs, so threads may run disjoint spans of the same call side
+    by side (the kernels release the GIL); ``run.navigate_draws`` hands the tiles out one at a time.
+    """
+    for t in range(first, stop):
+        navigate_tile(truth, draws, settings, out, ET, tiles[t])
