@@ -233,6 +233,7 @@ def estimated_samples(plan: pd.DataFrame) -> np.ndarray:
 PLAN_ORDER = ["study", "trajectory", "scheme", "omega_r1_dps", "omega_r2_dps", "earth", "rate_hz", "_dur", "spin",
               "scheme_options", "imu_model", "draw", "run_id"]     # _dur: duration_s, the own length (NaN) first
 _BLOCK_KEYS = PLAN_ORDER[:-2]          # a setting and IMU model: expand_study emits its draws together, in order
+_DRAW_KEYS = PLAN_ORDER[len(_BLOCK_KEYS):]     # the order of the draws inside a block
 
 
 def sort_plan(plan: pd.DataFrame) -> pd.DataFrame:
@@ -307,7 +308,7 @@ def _order_of_blocks(key: pd.DataFrame) -> np.ndarray | None:
     starts = np.concatenate([[0], np.flatnonzero(~same_block) + 1])
     lengths = np.diff(np.concatenate([starts, [n]]))
     inside = rows[same_block]
-    if ties(inside, inside + 1, PLAN_ORDER[len(_BLOCK_KEYS):], in_order=True) is None:
+    if ties(inside, inside + 1, _DRAW_KEYS, in_order=True) is None:
         return None
     firsts = key.iloc[starts][_BLOCK_KEYS].reset_index(drop=True)
     block_order = firsts.sort_values(_BLOCK_KEYS, kind="mergesort").index.to_numpy()   # stable: ties in place
@@ -316,7 +317,7 @@ def _order_of_blocks(key: pd.DataFrame) -> np.ndarray | None:
     first_rows = starts[block_order]
     last_rows = first_rows + lengths[block_order] - 1
     joins = np.flatnonzero(ties(first_rows[:-1], first_rows[1:], _BLOCK_KEYS))
-    if ties(last_rows[joins], first_rows[joins + 1], PLAN_ORDER[len(_BLOCK_KEYS):], in_order=True) is None:
+    if ties(last_rows[joins], first_rows[joins + 1], _DRAW_KEYS, in_order=True) is None:
         return None
     moved_by = first_rows - np.concatenate([[0], np.cumsum(lengths[block_order])[:-1]])
     return np.arange(n) + np.repeat(moved_by, lengths[block_order])
