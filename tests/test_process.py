@@ -94,4 +94,3 @@ def test_share_out_stops_at_a_failing_task_and_raises_it():
     with pytest.raises(ValueError, match="task 3"):
         process.share_out(task, 1000, threads=2)
     assert len(started) < 1000
-
