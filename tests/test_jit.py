@@ -1,51 +1,105 @@
-"""crmsim._jit: numba's array functions imported without scipy.linalg, and nothing broken by it."""
+"""crmsim._jit: kernels load from numba's cache without readying numba's compiler, and nothing else changes.
+
+Each check runs in fresh interpreters (the import state of a workflow job) on a private numba cache: a
+first process compiles, a second loads what the first stored.
+"""
+import os
 import subprocess
 import sys
 import textwrap
 
+# A crmsim kernel that allocates (numba's runtime must be set up to load it) and one numba function of
+# other code, both cached.
+MODULE = '''
+import math
 
-def _fresh_python(code: str) -> str:
-    """stdout of ``code`` run in a fresh interpreter (the import state of a workflow job)."""
-    done = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True,
-                          check=True)
-    return done.stdout.strip()
+import numba
+import numpy as np
+
+from crmsim._jit import njit
 
 
-def test_a_process_running_a_kernel_does_not_import_scipy_linalg_and_can_still_use_it():
-    out = _fresh_python("""
+@njit
+def kernel(n):
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = math.sin(0.1 * i) * math.sqrt(i + 1.0)
+    return out
+
+
+@numba.njit(cache=True)
+def other(n):
+    return np.arange(n) * 0.5
+'''
+
+LOAD = '''
+import sys
+sys.path.insert(0, sys.argv[1])
+import numpy as np
+import cachedmod
+
+READY = ("numba.np.arraymath", "numba.typed.typeddict", "scipy.linalg")
+values = cachedmod.kernel(50)
+print("kernel hits", sum(cachedmod.kernel.stats.cache_hits.values()))
+print("kernel bits", values.tobytes().hex()[:64], values.tobytes() == np.array(
+    [np.sin(0.1 * i) * np.sqrt(i + 1.0) for i in range(50)]).tobytes())
+print("compiler readied", [m for m in READY if m in sys.modules])
+halves = cachedmod.other(4)
+print("other hits", sum(cachedmod.other.stats.cache_hits.values()), halves.tolist())
+print("compiler readied", [m for m in READY if m in sys.modules])
+
+import numba
+from numba.typed import List
+
+
+@numba.njit
+def dot_and_list(a, b):
+    items = List()
+    items.append(np.dot(a, b).sum())
+    return items[0]
+
+
+a = np.arange(12.0).reshape(3, 4) / 7.0
+b = np.linspace(-1.0, 2.0, 4)
+print("compiles", abs(dot_and_list(a, b) - (a @ b).sum()) < 1e-12)
+'''
+
+
+def _run(code: str, *args, env: dict) -> list[str]:
+    done = subprocess.run([sys.executable, "-c", textwrap.dedent(code), *args], capture_output=True, text=True,
+                          env=env)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return done.stdout.strip().splitlines()
+
+
+def test_cached_kernels_load_without_the_compiler_and_other_code_loads_as_before(tmp_path):
+    (tmp_path / "cachedmod.py").write_text(MODULE)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    first = _run(LOAD, str(tmp_path), env=env)          # compiles both functions and stores them
+    second = _run(LOAD, str(tmp_path), env=env)         # loads them
+    assert first[0] == "kernel hits 0" and second[0] == "kernel hits 1"
+    # the loaded kernel returns what the compiled one did, and what numpy computes, to the bit
+    assert second[1] == first[1] and second[1].endswith(" True")
+    # loading a crmsim kernel imported none of what numba needs to compile ...
+    assert second[2] == "compiler readied []"
+    # ... while a cached numba function of other code loads as numba loads it (its compiler readied first)
+    assert second[3] == "other hits 1 [0.0, 0.5, 1.0, 1.5]"
+    assert "numba.np.arraymath" in second[4] and "numba.typed.typeddict" in second[4]
+    # and the process can still compile anything numba can (BLAS for np.dot, typed containers)
+    assert second[5] == "compiles True"
+
+
+def test_a_workflow_job_running_the_kernels_imports_no_compiler(tmp_path):
+    """The single-run path on the session's numba cache (a first process loads or compiles the kernels,
+    the second only loads): no numba implementation module, no scipy.linalg."""
+    code = """
         import sys
-        import numpy as np
-        from crmsim.kernels.geo import radii
-        rm, rn = radii(0.7)                      # a kernel: numba initialises its compiler context
-        import numba.np.arraymath
-        print("linalg before:", "scipy.linalg" in sys.modules, "blas flag:", numba.np.arraymath._HAVE_BLAS)
-        print("finders left:", sum(type(f).__name__ == "_HideScipyLinalg" for f in sys.meta_path))
-        import scipy.linalg                      # imports as usual afterwards
-        import numba
-
-        @numba.njit
-        def dot(a, b):
-            return np.dot(a, b)                  # numba looks for BLAS again here, and finds it
-
-        @numba.njit
-        def correlate(a, b):
-            return np.correlate(a, b)            # the one use of the flag: a compiled loop instead of BLAS
-
-        a = np.arange(12.0).reshape(3, 4) / 7.0
-        b = np.linspace(-1.0, 2.0, 4)
-        print("dot ok:", np.allclose(dot(a, b), a @ b, rtol=1e-15, atol=0))
-        print("correlate ok:", np.allclose(correlate(b, b[:2]), np.correlate(b, b[:2]), rtol=1e-15, atol=0))
-        print("radii:", rm > 6.3e6 and rn > rm)
-    """)
-    assert out.splitlines() == ["linalg before: False blas flag: False", "finders left: 0", "dot ok: True",
-                                "correlate ok: True", "radii: True"]
-
-
-def test_nothing_is_hidden_where_scipy_linalg_is_imported_first():
-    out = _fresh_python("""
-        import scipy.linalg
-        import crmsim._jit
-        import numba.np.arraymath
-        print(numba.np.arraymath._HAVE_BLAS)
-    """)
-    assert out == "True"
+        from crmsim import imu, platform, run, trajectory
+        truth = run.build_truth(trajectory.load_trajectory("ballistic"), platform.make_scheme("crm", 60, k=2),
+                                1000.0, 0.05)
+        result = run.navigate_draw(truth, imu.draw_imu(imu.load_imu_spec("paper_table1"), 3, 1))
+        print(len(truth.dth), [m for m in ("numba.np.arraymath", "numba.typed.typeddict", "scipy.linalg")
+                               if m in sys.modules])
+    """
+    _run(code, env=dict(os.environ))
+    assert _run(code, env=dict(os.environ)) == ["50 []"]

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import importlib.abc
-import sys
 from pathlib import Path
 
 import numba
+from numba.core.caching import FunctionCache
+from numba.core.runtime import rtsys
 
 SAFE_FASTMATH = frozenset({"nsz", "arcp", "contract", "afn", "reassoc"})
 
@@ -51,52 +51,49 @@ def _kernel_cache():
         numba.config.CACHE_DIR = saved
 
 
-class _HideScipyLinalg(importlib.abc.MetaPathFinder):
-    """An import finder under which ``import scipy.linalg`` (and its submodules) fails."""
+class _KernelCache(FunctionCache):
+    """numba's per-function cache, loading machine code without first readying numba's compiler.
 
-    def find_spec(self, name, path=None, target=None):
-        if name == "scipy.linalg" or name.startswith("scipy.linalg."):
-            raise ModuleNotFoundError(f"{name} is not imported while numba's array functions load")
-        return None
-
-
-def _import_numba_array_functions() -> None:
-    """Import numba's array implementations (``numba.np.arraymath``) without scipy.linalg.
-
-    A process that runs a kernel, even one loaded from the cache, first has numba import all
-    its implementations, and ``numba.np.arraymath`` imports scipy.linalg there to learn whether a
-    BLAS is available: about 0.2 s of every workflow job (docs/performance.md, section 4), for a
-    library no kernel uses (they call no np.dot, np.linalg or np.correlate).  Imported with
-    scipy.linalg hidden, numba records that it has no BLAS, which only its compiled
-    np.correlate and np.convolve consult (they then loop instead of calling BLAS); np.dot and
-    np.linalg look for BLAS again when they are compiled, when scipy.linalg imports as usual.
-    Nothing is hidden where scipy.linalg or numba's array functions are imported already.
+    Before it loads a cached function, numba refreshes its compiler contexts: it imports every
+    implementation it has (numba.np.arraymath, which imports scipy.linalg; typed containers,
+    random generators, polynomials, ...), installs their registries and loads third-party
+    extensions.  That is what lowering needs, and it took about 0.2 s of every process that only
+    loads the kernels (every workflow job; docs/performance.md, section 4).  Loading a cached
+    function needs none of it: its machine code is linked already, and only numba's runtime (the
+    reference counting its arrays use) must be set up.  A process that compiles anything later
+    still gets the refresh from numba's compiler, which makes it itself.  Only crmsim's kernels use
+    this cache, so numba functions of other code load as numba loads them.
     """
-    if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules:
-        return
-    finder = _HideScipyLinalg()
-    sys.meta_path.insert(0, finder)
-    try:
-        import numba.np.arraymath  # noqa: F401
-    finally:
-        sys.meta_path.remove(finder)
+
+    def load_overload(self, sig, target_context):
+        rtsys.initialize(target_context)
+        with self._guard_against_spurious_io_errors():
+            return self._load_overload(sig, target_context)
 
 
-_import_numba_array_functions()
+def _with_kernel_cache(dispatcher):
+    """``dispatcher`` caching through :class:`_KernelCache` in ``KERNEL_CACHE_DIR`` (what numba's
+    ``cache=True`` would do with its own cache class); a plain function (``NUMBA_DISABLE_JIT``) as it is."""
+    if hasattr(dispatcher, "enable_caching"):
+        with _kernel_cache():
+            dispatcher._cache = _KernelCache(dispatcher.py_func)
+    return dispatcher
 
 
 def njit(*args, **kwargs):
     """``numba.njit`` with crmsim's defaults (see module docstring), cached in ``KERNEL_CACHE_DIR``."""
     opts = dict(_DEFAULTS)
     opts.update(kwargs)
-    if args and callable(args[0]) and len(args) == 1 and not kwargs:
-        with _kernel_cache():
-            return numba.njit(**opts)(args[0])
-    decorator = numba.njit(*args, **opts)
+    cache = opts.pop("cache")
 
     def decorate(func):
-        with _kernel_cache():
-            return decorator(func)
+        dispatcher = numba.njit(**opts)(func)
+        return _with_kernel_cache(dispatcher) if cache else dispatcher
+
+    if args and callable(args[0]) and len(args) == 1 and not kwargs:
+        return decorate(args[0])
+    if args:
+        raise TypeError("crmsim's njit takes options by keyword only")
     return decorate
 
 
