@@ -143,9 +143,10 @@ def main():
                                {d!r} + "/runs.parquet", {d!r} + "/ts.parquet", threads=1)
             process.freeze_heap()
         """)
-        # what any process pays that runs one numba function from its cache: numba's import and the
-        # initialisation of its compiler context, which a cache hit performs too (it imports scipy.linalg
-        # where scipy is installed); the floor under the per-chunk figure
+        # what a process pays that runs one numba function from numba's own cache: numba's import and
+        # the initialisation of its compiler context, which numba performs before a cache hit too (it
+        # imports scipy.linalg where scipy is installed). crmsim's kernels load without that
+        # initialisation (crmsim._jit), so the per-chunk figure can lie below this one
         floor_module = Path(d) / "floor_kernel.py"
         floor_module.write_text("import numba\n\n\n@numba.njit(cache=True)\ndef one(x):\n    return x + 1.0\n")
         floor_code = f"import sys; sys.path.insert(0, {d!r}); import floor_kernel; floor_kernel.one(1.0)"
@@ -158,8 +159,8 @@ def main():
                 subprocess.run([sys.executable, "-c", c], check=True)
                 ts.append(time.perf_counter() - a)
     print(f"per-chunk process overhead (imports, cached JIT load, one tiny chunk, Parquet write, exit): "
-          f"{statistics.median(over):.2f} s median of 5; numba's own floor (import, one cached function "
-          f"called, exit): {statistics.median(floor):.2f} s")
+          f"{statistics.median(over):.2f} s median of 5; one function from numba's own cache (import, call, "
+          f"exit): {statistics.median(floor):.2f} s")
 
 
 if __name__ == "__main__":
