@@ -33,6 +33,7 @@ def other(n):
 '''
 
 LOAD = '''
+import math
 import sys
 sys.path.insert(0, sys.argv[1])
 import numpy as np
@@ -41,8 +42,9 @@ import cachedmod
 READY = ("numba.np.arraymath", "numba.typed.typeddict", "scipy.linalg")
 values = cachedmod.kernel(50)
 print("kernel hits", sum(cachedmod.kernel.stats.cache_hits.values()))
+# the reference in Python's math (libm, as the kernel calls it), not numpy's own vectorised sine
 print("kernel bits", values.tobytes().hex()[:64], values.tobytes() == np.array(
-    [np.sin(0.1 * i) * np.sqrt(i + 1.0) for i in range(50)]).tobytes())
+    [math.sin(0.1 * i) * math.sqrt(i + 1.0) for i in range(50)]).tobytes())
 print("compiler readied", [m for m in READY if m in sys.modules])
 halves = cachedmod.other(4)
 print("other hits", sum(cachedmod.other.stats.cache_hits.values()), halves.tolist())
@@ -78,7 +80,7 @@ def test_cached_kernels_load_without_the_compiler_and_other_code_loads_as_before
     first = _run(LOAD, str(tmp_path), env=env)          # compiles both functions and stores them
     second = _run(LOAD, str(tmp_path), env=env)         # loads them
     assert first[0] == "kernel hits 0" and second[0] == "kernel hits 1"
-    # the loaded kernel returns what the compiled one did, and what numpy computes, to the bit
+    # the loaded kernel returns what the compiled one did, and what Python's math computes, to the bit
     assert second[1] == first[1] and second[1].endswith(" True")
     # loading a crmsim kernel imported none of what numba needs to compile ...
     assert second[2] == "compiler readied []"
