@@ -66,9 +66,16 @@ class _KernelCache(FunctionCache):
     """
 
     def load_overload(self, sig, target_context):
+        if not _CACHE_HOOKS:                   # a numba whose cache is built otherwise: its own way
+            return super().load_overload(sig, target_context)
         rtsys.initialize(target_context)
         with self._guard_against_spurious_io_errors():
             return self._load_overload(sig, target_context)
+
+
+# the two pieces of numba's cache that load_overload calls besides the refresh (numba's own code since
+# 0.4x); should a numba release rename them, kernels load the way numba loads them
+_CACHE_HOOKS = all(hasattr(FunctionCache, name) for name in ("_guard_against_spurious_io_errors", "_load_overload"))
 
 
 def _with_kernel_cache(dispatcher):
