@@ -91,7 +91,7 @@ def test_cached_kernels_load_without_the_compiler_and_other_code_loads_as_before
     assert second[5] == "compiles True"
 
 
-def test_a_workflow_job_running_the_kernels_imports_no_compiler(tmp_path):
+def test_a_workflow_job_running_the_kernels_imports_no_compiler():
     """The single-run path on the session's numba cache (a first process loads or compiles the kernels,
     the second only loads): no numba implementation module, no scipy.linalg."""
     code = """
@@ -99,7 +99,7 @@ def test_a_workflow_job_running_the_kernels_imports_no_compiler(tmp_path):
         from crmsim import imu, platform, run, trajectory
         truth = run.build_truth(trajectory.load_trajectory("ballistic"), platform.make_scheme("crm", 60, k=2),
                                 1000.0, 0.05)
-        result = run.navigate_draw(truth, imu.draw_imu(imu.load_imu_spec("paper_table1"), 3, 1))
+        run.navigate_draw(truth, imu.draw_imu(imu.load_imu_spec("paper_table1"), 3, 1))
         print(len(truth.dth), [m for m in ("numba.np.arraymath", "numba.typed.typeddict", "scipy.linalg")
                                if m in sys.modules])
     """
