@@ -10,6 +10,7 @@ Usage: python benchmarks/bench_batch.py [--draws 256] [--reps 5]
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import subprocess
 import sys
@@ -129,18 +130,27 @@ def main():
         ts.append((time.perf_counter() - a) / res.samples)
     print(f"single-run path (truth + navigation per run): {1e9 * statistics.median(ts):.1f} ns per sample")
     # per-chunk process overhead: a fresh interpreter doing what a workflow chunk job does
-    # (workflow/scripts/simulate.py: imports, freeze_heap, pipeline.run_chunk on one tiny chunk, which
-    # loads the cached kernels and writes both Parquet files), timed from start to exit
+    # (workflow/scripts/simulate.py: imports, freeze_heap, pipeline.run_chunk on one tiny chunk whose rows it
+    # is given, as the job gets them as params; it loads the cached kernels and writes both Parquet files),
+    # timed from start to exit. Snakemake's own preamble (about 0.2 s) is not in it
     with tempfile.TemporaryDirectory() as d:
+        from crmsim import pipeline
+
+        chunk_cfg = config.validate_config({
+            "seed": 1, "imu_models": {"t1": {"spec": "paper_table1"}},
+            "studies": {"o": {"trajectories": ["stationary"], "duration_s": {"stationary": 0.01}, "imu_models": ["t1"],
+                              "draws": 1, "schemes": [{"scheme": "crm", "omega_r1_dps": [60], "k": [2]}]}}})
+        p = plan.assign_chunks(plan.expand_config(chunk_cfg), 1e9)
+        job = Path(d) / "job.json"
+        job.write_text(json.dumps({"rows": pipeline.chunk_rows(p, p.chunk.iloc[0]),
+                                   "imu_models": chunk_cfg["imu_models"], "options": batch.run_options(chunk_cfg)}))
         code = textwrap.dedent(f"""
-            from crmsim import batch, config, pipeline, plan, process
+            import json
+            from crmsim import pipeline, process
             process.freeze_heap()
-            cfg = config.validate_config({{"seed": 1, "imu_models": {{"t1": {{"spec": "paper_table1"}}}},
-                "studies": {{"o": {{"trajectories": ["stationary"], "duration_s": {{"stationary": 0.01}},
-                "imu_models": ["t1"], "draws": 1, "schemes": [{{"scheme": "crm", "omega_r1_dps": [60], "k": [2]}}]}}}}}})
-            p = plan.assign_chunks(plan.expand_config(cfg), 1e9)
-            pipeline.run_chunk(pipeline.chunk_rows(p, p.chunk.iloc[0]), cfg["imu_models"], batch.run_options(cfg),
-                               {d!r} + "/runs.parquet", {d!r} + "/ts.parquet", threads=1)
+            job = json.loads(open({str(job)!r}).read())
+            pipeline.run_chunk(job["rows"], job["imu_models"], job["options"], {d!r} + "/runs.parquet",
+                               {d!r} + "/ts.parquet", threads=1)
             process.freeze_heap()
         """)
         # what a process pays that runs one numba function from numba's own cache: numba's import and

@@ -1,5 +1,6 @@
 """Batch engine: equals the single-run path, independent of execution, paired draws, divergence."""
 import copy
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -77,6 +78,48 @@ def test_parquet_bytes_do_not_depend_on_chunks(cfg, table, tmp_path):
         out = consolidate(d)
         digests.append(out.read_bytes())
     assert digests[0] == digests[1]
+
+
+def test_a_chunk_job_imports_no_pandas_and_writes_the_files_of_the_batch(cfg, table, tmp_path):
+    """A fresh interpreter running pipeline.run_chunk on chunks' rows, as a workflow job does, imports no
+    pandas; its files are, byte for byte, those the DataFrame path writes for the chunks, and those
+    pyarrow's own converters write for the same values (results.to_table: nulls, dictionaries)."""
+    import json
+    import subprocess
+    import sys
+
+    import pyarrow.parquet as pq
+
+    from crmsim import pipeline, results
+
+    p = plan.assign_chunks(table, 1e9)
+    chunks = [p[p.scheme == "sins"].chunk.iloc[0], p[p.scheme == "crm"].chunk.iloc[0]]   # K missing; several schemes
+    jobs = [{"rows": pipeline.chunk_rows(p, c), "runs": str(tmp_path / f"job{i}" / "runs.parquet"),
+             "timeseries": str(tmp_path / f"job{i}" / "ts.parquet")} for i, c in enumerate(chunks)]
+    (tmp_path / "jobs.json").write_text(json.dumps({"jobs": jobs, "imu_models": cfg["imu_models"],
+                                                    "options": batch.run_options(cfg)}))
+    code = """if True:
+        import json, sys
+        from crmsim import pipeline
+        spec = json.load(open(sys.argv[1]))
+        for job in spec["jobs"]:
+            print(pipeline.run_chunk(job["rows"], spec["imu_models"], spec["options"], job["runs"], job["timeseries"]))
+        print([m for m in sys.modules if m == "pandas" or m.startswith("pandas.")])
+    """
+    done = subprocess.run([sys.executable, "-c", code, str(tmp_path / "jobs.json")], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.stdout.split() == [str(int((p.chunk == c).sum())) for c in chunks] + ["[]"]
+    opts = batch.options_from_config(cfg, threads=1)
+    for i, (c, job) in enumerate(zip(chunks, jobs)):
+        runs, ts = batch.run_chunk_to_files(p, c, opts, tmp_path / "batch")
+        assert pq.read_metadata(ts).num_rows > 0
+        assert Path(job["runs"]).read_bytes() == runs.read_bytes()
+        assert Path(job["timeseries"]).read_bytes() == ts.read_bytes()
+        for path, schema in ((runs, results.RUNS_SCHEMA), (ts, results.TIMESERIES_SCHEMA)):
+            again = tmp_path / f"again{i}.parquet"
+            results.write_table_atomic(results.to_table(results.frame_of(pq.read_table(path)), schema), again)
+            assert again.read_bytes() == path.read_bytes(), path
+    assert pq.read_table(jobs[0]["runs"]).column("K").null_count == int((p.chunk == chunks[0]).sum())
 
 
 def test_paired_draws_share_imu_errors(results):

@@ -17,17 +17,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
+import pyarrow as pa
 
-from . import __version__, metrics
+from . import __version__, metrics, results
 from .imu import draw_imu
 from .platform import Scheme, make_scheme
 from .plan import SETTING_COLUMNS, sort_plan
 from .run import DEFAULT_DIVERGENCE_M, DEFAULT_ERROR_RATE_HZ, STATUS_NAMES, build_truth, navigate_draws
 from .trajectory import load_trajectory
 from .warmup import start_lanes_compile
+
+if TYPE_CHECKING:                      # a chunk job (run_plan) never imports pandas: a third of its start-up
+    import pandas as pd
 
 DEFAULT_TIMESERIES_RATE_HZ = 10.0
 
@@ -49,26 +53,37 @@ def _spec_for(models: dict, name: str):
 
 
 def scheme_of(row) -> "Scheme":
-    """The rotation scheme of a plan row (rates in deg/s plus the JSON scheme options)."""
+    """The rotation scheme of a plan row (a mapping: rates in deg/s plus the JSON scheme options)."""
     import json
 
-    opts = json.loads(getattr(row, "scheme_options", "{}") or "{}")
-    kind = row.scheme
+    opts = json.loads(row.get("scheme_options", "{}") or "{}")
+    kind = row["scheme"]
     if kind == "custom":
-        return make_scheme(kind, spin_mode=row.spin, **opts)
-    return make_scheme(kind, None if kind == "sins" else row.omega_r1_dps,
-                       omega_r2_dps=row.omega_r2_dps if kind in ("crm", "crm_reversing") else None,
-                       spin_mode=row.spin, **opts)
+        return make_scheme(kind, spin_mode=row["spin"], **opts)
+    return make_scheme(kind, None if kind == "sins" else row["omega_r1_dps"],
+                       omega_r2_dps=row["omega_r2_dps"] if kind in ("crm", "crm_reversing") else None,
+                       spin_mode=row["spin"], **opts)
 
 
 def _setting_truth(row):
     sch = scheme_of(row)
-    dur = None if math.isnan(row.duration_s) else row.duration_s
-    return build_truth(load_trajectory(row.trajectory), sch, row.rate_hz, dur, row.earth)
+    dur = None if math.isnan(row["duration_s"]) else row["duration_s"]
+    return build_truth(load_trajectory(row["trajectory"]), sch, row["rate_hz"], dur, row["earth"])
 
 
-def _settings_with_truth(table: pd.DataFrame, threads: int):
-    """(rows, truth) per setting of the table, the truths built ``threads`` at a time.
+def _setting_rows(columns: dict) -> list[np.ndarray]:
+    """The row positions of each setting (SETTING_COLUMNS) of a plan's columns, settings in the order they
+    first appear, positions ascending."""
+    keys = zip(*(columns[c].tolist() for c in SETTING_COLUMNS))
+    groups: dict = {}
+    for i, key in enumerate(keys):
+        # NaN (a trajectory's own length) equals itself here, as a missing value of a group key
+        groups.setdefault(tuple(None if v != v else v for v in key), []).append(i)
+    return [np.asarray(g, dtype=np.int64) for g in groups.values()]
+
+
+def _settings_with_truth(columns: dict, threads: int):
+    """(row positions, truth) per setting of a plan's columns, the truths built ``threads`` at a time.
 
     The truth kernels release the GIL, so building them on threads keeps every
     core busy through the serial part of a chunk; a few settings at a time bound
@@ -76,77 +91,89 @@ def _settings_with_truth(table: pd.DataFrame, threads: int):
     """
     from concurrent.futures import ThreadPoolExecutor
 
-    groups = [table.iloc[np.sort(idx)] for idx in
-              table.groupby(SETTING_COLUMNS, sort=False, dropna=False).indices.values()]
+    groups = _setting_rows(columns)
     threads = max(1, int(threads))
+
+    def truth_of(idx):
+        return _setting_truth({c: columns[c][idx[0]] for c in SETTING_COLUMNS})
+
     with ThreadPoolExecutor(max_workers=threads) as pool:
         for i in range(0, len(groups), threads):
             batch_rows = groups[i:i + threads]
-            for rows, truth in zip(batch_rows, pool.map(lambda r: _setting_truth(r.iloc[0]), batch_rows)):
-                yield rows, truth
+            yield from zip(batch_rows, pool.map(truth_of, batch_rows))
 
 
-def run(table: pd.DataFrame, options: BatchOptions, progress=None):
-    """Simulate every run of ``table`` (plan rows); return (results DataFrame, time-series DataFrame).
+def run_plan(columns: dict, options: BatchOptions, progress=None) -> tuple[pa.Table, pa.Table]:
+    """Simulate every run of a plan given as ``columns``, a numpy array per field of
+    crmsim.results.PLAN_ROWS_SCHEMA (results.plan_columns, :func:`plan_rows`); return (runs, time series),
+    tables of RUNS_SCHEMA and TIMESERIES_SCHEMA.
 
-    The results have the plan columns, the drawn IMU error values, the
-    statistics columns, status, t_stop_s, samples and provenance; rows come
-    back in the table's canonical order.  ``progress(n_done)`` is called after
-    each setting.
+    The runs come in the plan's row order, each with its plan columns, the drawn IMU error values, the
+    statistics columns, status, t_stop_s, samples and provenance; the time series setting by setting.
+    ``progress(n_done)`` is called after each setting.  No pandas: what a chunk job runs.
     """
     import numba
 
     if options.threads:
         numba.set_num_threads(int(options.threads))
     start_lanes_compile()                 # on a cold cache, alongside the truths' compile
-    table = sort_plan(table.drop(columns=[c for c in ("chunk",) if c in table.columns]))
-    specs = {m: _spec_for(options.imu_models, m) for m in table.imu_model.unique()}
-    out_frames = []
-    ts_frames = []
+    columns = {f.name: columns[f.name] for f in results.PLAN_ROWS_SCHEMA}
+    n = len(columns["run_id"])
+    specs = {m: _spec_for(options.imu_models, m) for m in dict.fromkeys(columns["imu_model"].tolist())}
+    imu_names = results.IMU_COLUMNS + results.NOISE_COLUMNS
+    imu_values = np.full((n, len(imu_names)), np.nan)
+    stats = np.full((n, len(metrics.QUANTITIES), len(metrics.STATS)), np.nan)
+    status = np.empty(n, dtype=object)
+    t_stop = np.full(n, np.nan)
+    samples = np.zeros(n, dtype=np.int64)
+    ts_parts = []                         # (run id, t, errors in output units) of each kept time series
     # a draw is the same in every setting (paired draws): realise it, and its result columns, once
-    drawn: dict = {}                      # (imu_model, seed, draw) -> (ImuDraw, its columns())
-    for rows, truth in _settings_with_truth(table, numba.get_num_threads()):
-        D = len(rows)
-        keys = list(zip(rows.imu_model, rows.seed.astype(int), rows.draw.astype(int)))
+    drawn: dict = {}                      # (imu_model, seed, draw) -> (ImuDraw, its column values)
+    for idx, truth in _settings_with_truth(columns, numba.get_num_threads()):
+        keys = list(zip(columns["imu_model"][idx].tolist(), columns["seed"][idx].tolist(),
+                        columns["draw"][idx].tolist()))
         for key in keys:
             if key not in drawn:
-                d = draw_imu(specs[key[0]], key[1], key[2])
-                drawn[key] = (d, d.columns())
-        draws = [drawn[key][0] for key in keys]
-        ts_mask = rows.timeseries.to_numpy(bool)
-        lr = navigate_draws(truth, draws, ts_mask=ts_mask,
+                d = draw_imu(specs[key[0]], int(key[1]), int(key[2]))
+                values = d.columns()
+                drawn[key] = (d, [values[c] for c in imu_names])
+        ts_mask = columns["timeseries"][idx].astype(bool)
+        lr = navigate_draws(truth, [drawn[key][0] for key in keys], ts_mask=ts_mask,
                             timeseries_rate_hz=min(options.timeseries_rate_hz, truth.rate_hz / 2),
                             divergence_bound_m=float(options.divergence_bound_m), error_rate_hz=options.error_rate_hz)
-        stats, status, t_stop, n_ts, ts_slot = lr.stats, lr.status, lr.t_stop, lr.n_ts, lr.ts_slot
-        imu_cols = pd.DataFrame([list(drawn[key][1].values()) for key in keys], columns=list(drawn[keys[0]][1]),
-                                index=rows.index)
-        stat_cols = pd.DataFrame(metrics.stats_columns(stats), index=rows.index)
-        res = pd.concat([rows, imu_cols, stat_cols], axis=1)
-        res["status"] = [STATUS_NAMES[int(s)] for s in status]
-        res["t_stop_s"] = t_stop
-        res["samples"] = truth.n
-        res["config_digest"] = options.config_digest
-        res["crmsim_version"] = __version__
-        out_frames.append(res)
+        imu_values[idx] = [drawn[key][1] for key in keys]
+        stats[idx] = lr.stats
+        status[idx] = [STATUS_NAMES[int(s)] for s in lr.status]
+        t_stop[idx] = lr.t_stop
+        samples[idx] = truth.n
         scale = metrics.timeseries_scale()
         for d in np.flatnonzero(ts_mask):
-            slot = ts_slot[d]
-            m = int(n_ts[d])
-            tsd = pd.DataFrame((lr.ts_e[slot, :m] * scale).astype(np.float32),
-                               columns=list(metrics.TIMESERIES_COLUMNS))
-            tsd.insert(0, "t", lr.ts_t[slot, :m].astype(np.float32))
-            tsd.insert(0, "run_id", rows.run_id.iat[d])
-            ts_frames.append(tsd)
+            slot, m = lr.ts_slot[d], int(lr.n_ts[d])
+            ts_parts.append((columns["run_id"][idx[d]], lr.ts_t[slot, :m], lr.ts_e[slot, :m] * scale))
         if progress is not None:
-            progress(D)
-    results = pd.concat(out_frames, ignore_index=True) if out_frames else pd.DataFrame()
-    results = sort_plan(results) if len(results) else results
-    if ts_frames:
-        tseries = pd.concat(ts_frames, ignore_index=True)
-    else:
-        from .results import TIMESERIES_SCHEMA
-        tseries = TIMESERIES_SCHEMA.empty_table().to_pandas()
-    return results, tseries
+            progress(len(idx))
+    out = dict(columns)
+    out.update(zip(imu_names, imu_values.T))
+    out.update(metrics.stats_columns(stats))
+    out.update(status=status, t_stop_s=t_stop, samples=samples,
+               config_digest=np.full(n, options.config_digest, dtype=object),
+               crmsim_version=np.full(n, __version__, dtype=object))
+    return results.table_of(out, results.RUNS_SCHEMA), results.timeseries_of(ts_parts)
+
+
+def run(table: pd.DataFrame, options: BatchOptions, progress=None):
+    """Simulate every run of ``table`` (plan rows); return (results DataFrame, time-series DataFrame).
+
+    The frames of :func:`run_plan`'s tables, the rows in the table's canonical order (crmsim.plan.sort_plan),
+    text as plain strings.
+    """
+    runs, tseries = run_plan(plan_rows(table), options, progress)
+    return results.frame_of(runs), results.frame_of(tseries)
+
+
+def plan_rows(table: pd.DataFrame) -> dict:
+    """The rows of a plan DataFrame in canonical order (crmsim.plan.sort_plan), as :func:`run_plan` takes them."""
+    return results.frame_columns(sort_plan(table), results.PLAN_ROWS_SCHEMA)
 
 
 def default_run_samples_per_chunk(cfg: dict) -> float:
@@ -186,17 +213,13 @@ def options_from_config(cfg: dict, threads=None, models=None) -> BatchOptions:
 
 
 def write_plan(plan_df: pd.DataFrame, path):
-    from .results import PLAN_SCHEMA, to_table, write_table_atomic
-
-    write_table_atomic(to_table(plan_df, PLAN_SCHEMA), path)
+    results.write_table_atomic(results.to_table(plan_df, results.PLAN_SCHEMA), path)
 
 
 def read_plan(path) -> pd.DataFrame:
     import pyarrow.parquet as pq
 
-    from .results import PLAN_SCHEMA
-
-    df = pq.read_table(path, schema=PLAN_SCHEMA).to_pandas()
+    df = pq.read_table(path, schema=results.PLAN_SCHEMA).to_pandas()
     for c in ("study", "trajectory", "scheme", "imu_model", "earth", "spin"):
         df[c] = df[c].astype(str)
     return df
@@ -210,13 +233,12 @@ def run_chunk_to_files(plan_df: pd.DataFrame, chunk: str, options: BatchOptions,
     chunk is complete.
     """
     from .errors import ConfigError
-    from .results import chunk_path, write_chunk
 
     rows = plan_df[plan_df.chunk == chunk]
     if rows.empty:
         raise ConfigError("chunk", chunk, "a chunk label of the plan")
-    res, ts = run(rows, options, progress=progress)
-    ts_path = chunk_path(study_dir, chunk, "timeseries")
-    runs_path = chunk_path(study_dir, chunk, "runs")
-    write_chunk(res, ts, runs_path, ts_path)
+    runs, ts = run_plan(plan_rows(rows), options, progress=progress)
+    ts_path = results.chunk_path(study_dir, chunk, "timeseries")
+    runs_path = results.chunk_path(study_dir, chunk, "runs")
+    results.write_chunk(runs, ts, runs_path, ts_path)
     return runs_path, ts_path

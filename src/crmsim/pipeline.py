@@ -12,12 +12,15 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from . import batch, metrics, plan, results
 from .config import round_bounds
+
+if TYPE_CHECKING:                      # not imported by a chunk job (run_chunk): a third of its start-up
+    import pandas as pd
 
 
 def study_plan(config: dict, study: str, upto: int | None = None) -> pd.DataFrame:
@@ -54,6 +57,8 @@ def round_chunks(table: pd.DataFrame, bounds, run_samples_per_chunk: float) -> p
     """A sequential study's run table chunked per round (``bounds``: the draw count at the end of each
     round, crmsim.config.round_bounds): labels ``round~RRR/`` + crmsim.plan.chunk_label, blocks numbered
     within the round (so no chunk spans two rounds)."""
+    import pandas as pd
+
     parts = []
     ends = np.asarray(bounds, dtype=np.int64)
     rounds = np.searchsorted(ends, table["draw"].to_numpy(), side="right")
@@ -114,16 +119,14 @@ def warm_kernels(out, processes: int = 2) -> dict:
 def run_chunk(rows: list[dict], imu_models: dict, options: dict, runs_out, timeseries_out, threads: int = 1):
     """Simulate the runs of one chunk and write its two Parquet files (atomically, runs file last).
 
-    rows: the chunk's plan rows (chunk_rows; of a later round of a sequential study, those its last
-    decision keeps: crmsim.sequential.scheduled_rows); imu_models: name -> {spec, distribution} for the
-    models the rows use; options: batch.run_options of the config.  Nothing else is read.
+    rows: the chunk's plan rows in the plan's order (chunk_rows; of a later round of a sequential study,
+    those its last decision keeps: crmsim.sequential.scheduled_rows); imu_models: name -> {spec,
+    distribution} for the models the rows use; options: batch.run_options of the config.  Nothing else is
+    read, and pandas is not imported.
     """
-    table = pd.DataFrame(rows)
-    table["duration_s"] = table["duration_s"].astype(float)
-    table["K"] = table["K"].astype(float)
-    res, ts = batch.run(table, batch.make_options(imu_models, options, threads=threads))
-    results.write_chunk(res, ts, runs_out, timeseries_out)
-    return len(res)
+    runs, ts = batch.run_plan(results.plan_columns(rows), batch.make_options(imu_models, options, threads=threads))
+    results.write_chunk(runs, ts, runs_out, timeseries_out)
+    return runs.num_rows
 
 
 #: summary name -> (runs column, absolute value?) of every measure (crmsim.metrics.MEASURES)
@@ -136,6 +139,8 @@ SUMMARY_INPUT_COLUMNS = GRID_COLUMNS + ["status"] + sorted({column for column, _
 def summarize(runs: pd.DataFrame) -> pd.DataFrame:
     """Per grid point: run counts (ok, diverged) and median, 5 % and 95 % quantiles of each measure
     over the runs that did not diverge."""
+    import pandas as pd
+
     df = runs.copy()
     for c in ("study", "trajectory", "imu_model", "scheme"):
         df[c] = df[c].astype(str)

@@ -18,12 +18,15 @@ import hashlib
 import json
 import math
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from .config import _as_list, parse_k, study_arms
 from .errors import ConfigError
+
+if TYPE_CHECKING:          # imported where a plan is built: a chunk job, given its rows, needs no pandas
+    import pandas as pd
 
 PLAN_COLUMNS = ["study", "trajectory", "scheme", "K", "omega_r1_dps", "omega_r2_dps", "imu_model", "base_imu_model",
                 "arm", "draw", "seed", "run_id", "earth", "rate_hz", "duration_s", "spin", "scheme_options",
@@ -139,6 +142,8 @@ def _scheme_settings(entry: dict, where: str):
 
 def expand_study(cfg: dict, study: str) -> pd.DataFrame:
     """The run table of one study of a validated config."""
+    import pandas as pd
+
     st = cfg["studies"][study]
     models = cfg["imu_models"]
     model_names = _as_list(f"studies.{study}.imu_models", st.get("imu_models", list(models)[:1]))
@@ -191,6 +196,9 @@ def count_runs(cfg: dict, study: str) -> int:
 
 
 def expand_config(cfg: dict, studies=None) -> pd.DataFrame:
+    """The run tables of the config's studies (``studies``: their names; default all), one after another."""
+    import pandas as pd
+
     names = list(cfg["studies"]) if studies is None else list(studies)
     for s in names:
         if s not in cfg["studies"]:
@@ -256,6 +264,7 @@ def _order_of_blocks(key: pd.DataFrame) -> np.ndarray | None:
 
     A sort factorises every key column of every row, a second for a plan of half a million runs; here the
     rows are compared with their neighbours and only the blocks' first rows are sorted."""
+    import pandas as pd
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -340,6 +349,8 @@ def assign_chunks(plan: pd.DataFrame, run_samples_per_chunk: float) -> pd.DataFr
     never on the machine or on the total number of draws: growing ``draws``
     adds blocks and leaves the existing chunk files valid.
     """
+    import pandas as pd
+
     if not run_samples_per_chunk > 0:
         from .errors import ConfigError
         raise ConfigError("chunk.run_samples", run_samples_per_chunk, "> 0")

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
@@ -18,6 +18,9 @@ import pyarrow.parquet as pq
 from . import __version__, imu, metrics, units
 from .errors import InputPathError
 from .fileio import atomic_write
+
+if TYPE_CHECKING:                      # pandas is not imported to write a chunk (a job's start-up)
+    import pandas as pd
 
 # ----------------------------------------------------------------------------- schema
 
@@ -38,6 +41,8 @@ PLAN_FIELDS = [
     pa.field("timeseries", pa.bool_()),
 ]
 PLAN_SCHEMA = pa.schema(PLAN_FIELDS + [pa.field("chunk", pa.string())])
+#: The plan rows a batch simulates (PLAN_FIELDS: a run's parameters, without its chunk).
+PLAN_ROWS_SCHEMA = pa.schema(PLAN_FIELDS)
 
 #: The one schema of per-run results; every writer casts to it.
 RUNS_SCHEMA = pa.schema(
@@ -68,8 +73,74 @@ TIMESERIES_SCHEMA = pa.schema(
 SORT_KEYS = ["study", "trajectory", "imu_model", "scheme", "omega_r1_dps", "K", "draw", "run_id"]
 
 
+#: numpy dtype of each field type of the schemas here (text: object arrays of str)
+_NUMPY_TYPES = {pa.float64(): np.float64, pa.float32(): np.float32, pa.int64(): np.int64, pa.bool_(): np.bool_}
+
+
+def _numpy_type(field: pa.Field):
+    return _NUMPY_TYPES.get(field.type, object)
+
+
+def _validity(valid: np.ndarray):
+    return None if valid.all() else pa.py_buffer(np.packbits(valid, bitorder="little"))
+
+
+def _text_array(values, name: str) -> pa.Array:
+    """A string array of the str in ``values``, anything else null."""
+    values = values.tolist() if isinstance(values, np.ndarray) else list(values)    # a list iterates fastest
+    n = len(values)
+    valid = np.ones(n, dtype=bool)
+    try:
+        joined = "\0".join(values)           # one C loop; a TypeError where a value is not a str
+    except TypeError:
+        valid = np.fromiter((isinstance(v, str) for v in values), dtype=bool, count=n)
+        values = [v if ok else "" for v, ok in zip(values, valid.tolist())]
+        joined = "\0".join(values)
+    data = joined.encode()
+    ends = np.flatnonzero(np.frombuffer(data, dtype=np.uint8) == 0)    # in bytes, whatever the characters
+    if len(ends) == n - 1:
+        offsets = np.concatenate([[0], ends - np.arange(n - 1), [len(data) - max(n - 1, 0)]])
+        data = data.replace(b"\0", b"")
+    else:                                     # a NUL inside some value: measure each one
+        data = "".join(values).encode()
+        offsets = np.concatenate([[0], np.cumsum([len(v.encode()) for v in values], dtype=np.int64)])
+    if offsets[-1] >= 2**31:
+        raise ValueError(f"results: column {name} holds more than 2 GiB of text")
+    return pa.Array.from_buffers(pa.string(), n, [_validity(valid), pa.py_buffer(offsets.astype(np.int32)),
+                                                  pa.py_buffer(data)])
+
+
+def _array_of(values: np.ndarray, field: pa.Field) -> pa.Array:
+    """One Arrow array from a numpy array: NaN (numbers) and anything not a str (text) as nulls.
+
+    Built from buffers: pyarrow's converters (pa.array, to_numpy) import pandas, a third of a chunk job's
+    start-up.  Equal values give the arrays pa.array(..., from_pandas=True) gives, so equal files."""
+    n = len(values)
+    if field.type == pa.bool_():
+        bits = np.packbits(np.asarray(values, dtype=bool), bitorder="little")
+        return pa.Array.from_buffers(pa.bool_(), n, [None, pa.py_buffer(bits)])
+    kind = _numpy_type(field)
+    if kind is not object:
+        x = np.ascontiguousarray(values, dtype=kind)
+        valid = ~np.isnan(x) if np.issubdtype(kind, np.floating) else np.ones(n, dtype=bool)
+        return pa.Array.from_buffers(field.type, n, [_validity(valid), pa.py_buffer(x)])
+    text = _text_array(values, field.name)
+    return text.dictionary_encode().cast(field.type) if pa.types.is_dictionary(field.type) else text
+
+
+def table_of(arrays: dict, schema: pa.Schema) -> pa.Table:
+    """A table of ``schema`` from one numpy array per field (text as object arrays of str): NaN and None
+    become nulls, the text of dictionary fields is encoded in the order it first appears, as to_table
+    does for a DataFrame, so equal values give equal files (tests/test_batch.py compares the two)."""
+    missing = [f.name for f in schema if f.name not in arrays]
+    if missing:
+        raise ValueError(f"results: missing columns {missing}")
+    return pa.Table.from_arrays([_array_of(arrays[f.name], f) for f in schema], schema=schema)
+
+
 def to_table(df: pd.DataFrame, schema: pa.Schema) -> pa.Table:
-    """Cast a DataFrame to a schema (missing or extra columns are an error, named)."""
+    """Cast a DataFrame to a schema (missing columns are an error, named; extra ones are left out) with
+    pyarrow's converters (pandas is imported already): the arrays table_of builds for the same values."""
     missing = [f.name for f in schema if f.name not in df.columns]
     if missing:
         raise ValueError(f"results: missing columns {missing}")
@@ -83,6 +154,35 @@ def to_table(df: pd.DataFrame, schema: pa.Schema) -> pa.Table:
             arr = pa.array(col.to_numpy(), type=f.type, from_pandas=True)
         cols.append(arr)
     return pa.Table.from_arrays(cols, schema=schema)
+
+
+def frame_columns(df: pd.DataFrame, schema: pa.Schema) -> dict:
+    """The columns of ``df`` that ``schema`` names, as numpy arrays (dictionary fields as text)."""
+    return {f.name: (df[f.name].astype(str) if pa.types.is_dictionary(f.type) else df[f.name]).to_numpy()
+            for f in schema if f.name in df.columns}
+
+
+def plan_columns(rows: list[dict]) -> dict:
+    """Plan rows as mappings (crmsim.pipeline.chunk_rows) -> a numpy array per field of PLAN_ROWS_SCHEMA
+    (other keys left out; text as object arrays, a missing number as NaN)."""
+    return {f.name: np.array([row[f.name] for row in rows], dtype=_numpy_type(f)) for f in PLAN_ROWS_SCHEMA}
+
+
+def frame_of(table: pa.Table) -> pd.DataFrame:
+    """A table as a pandas DataFrame, dictionary-encoded text as plain strings (not categories)."""
+    return _plain_text(table, table.column_names).to_pandas()
+
+
+def timeseries_of(parts) -> pa.Table:
+    """The TIMESERIES_SCHEMA table of runs' decimated errors, one part after another: parts of (run id,
+    t in s (m,), errors (m, len(TIMESERIES_COLUMNS)) in output units, crmsim.metrics.timeseries_scale)."""
+    names = metrics.TIMESERIES_COLUMNS
+    ids = np.array([run_id for run_id, _, _ in parts], dtype=object)
+    t = np.concatenate([t for _, t, _ in parts]) if parts else np.zeros(0)
+    errors = np.concatenate([e for _, _, e in parts]) if parts else np.zeros((0, len(names)))
+    arrays = {"run_id": np.repeat(ids, [len(t) for _, t, _ in parts]), "t": t.astype(np.float32)}
+    arrays.update(zip(names, errors.astype(np.float32).T))
+    return table_of(arrays, TIMESERIES_SCHEMA)
 
 
 def write_table_atomic(table: pa.Table, path, compression: str = "zstd", row_group_size: int | None = None,
@@ -138,6 +238,8 @@ def write_imu_file(truth, draw, path, field: str = "output"):
     C, s2p, s2r, s2y = _s2_attitude(truth)
     n = truth.n
     t = truth.t[1:]
+    import pandas as pd
+
     deg = 1.0 / units.DEG
     df = pd.DataFrame({
         "t": t,
@@ -180,15 +282,15 @@ def write_runs(df: pd.DataFrame, path):
     write_table_atomic(table, path)
 
 
-def write_timeseries_table(df: pd.DataFrame, path):
-    write_table_atomic(to_table(df, TIMESERIES_SCHEMA), path)
-
-
-def write_chunk(runs: pd.DataFrame, timeseries: pd.DataFrame, runs_path, timeseries_path):
-    """A chunk's two files, each written atomically: the time series first, the runs file last, so that a
-    runs file exists only when its chunk is complete (what resuming checks)."""
-    write_timeseries_table(timeseries, timeseries_path)
-    write_runs(runs, runs_path)
+def write_chunk(runs: pa.Table, timeseries: pa.Table, runs_path, timeseries_path):
+    """A chunk's two files (tables of RUNS_SCHEMA and TIMESERIES_SCHEMA, crmsim.batch.run_plan), each
+    written atomically: the time series first, the runs file last, so that a runs file exists only when
+    its chunk is complete (what resuming checks)."""
+    for table, schema in ((runs, RUNS_SCHEMA), (timeseries, TIMESERIES_SCHEMA)):
+        if not table.schema.equals(schema):
+            raise ValueError(f"results: a chunk table of another schema than {'runs' if schema is RUNS_SCHEMA else 'time series'}")
+    write_table_atomic(timeseries, timeseries_path)
+    write_table_atomic(runs, runs_path)
 
 
 #: Rows per row group of a consolidated runs file.

@@ -9,9 +9,9 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from . import earth, metrics
 from .errors import ConfigError, check_range
@@ -24,6 +24,9 @@ from .platform import Scheme
 from .process import share_out
 from .trajectory import Trajectory
 from .warmup import run_lanes_from_cache, start_lanes_compile
+
+if TYPE_CHECKING:                      # pandas only for a single run's time series: a chunk job never imports it
+    import pandas as pd
 
 DEFAULT_RATE_HZ = 1000.0
 DEFAULT_DIVERGENCE_M = 1.0e6
@@ -508,6 +511,8 @@ def navigate_draw(truth: Truth, draw: ImuDraw, timeseries_rate_hz: float | None 
     stats = res.stats[0]
     ts = None
     if timeseries_rate_hz is not None:
+        import pandas as pd
+
         n_ts = int(res.n_ts[0])
         vals = res.ts_e[0, :n_ts] * metrics.timeseries_scale()
         ts = pd.DataFrame(vals, columns=list(metrics.TIMESERIES_COLUMNS))

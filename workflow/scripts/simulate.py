@@ -4,7 +4,7 @@ import time
 
 import numba
 
-from crmsim import pipeline, process, sequential
+from crmsim import pipeline, process
 
 process.freeze_heap()                       # the imports' objects: out of every later collection
 numba.set_num_threads(snakemake.threads)    # snakemake sets OMP/BLAS threads, not numba's
@@ -12,6 +12,8 @@ with open(snakemake.log[0], "w") as log:
     t0 = time.perf_counter()
     rows = snakemake.params.rows
     if snakemake.input.get("decision") is not None:   # a later round of a sequential study: the rows it keeps
+        from crmsim import sequential                 # (with pandas and the statistics: only such a job needs them)
+
         rows = sequential.scheduled_rows(rows, snakemake.input.decision)
     n = pipeline.run_chunk(rows, json.loads(snakemake.params.imu_models),
                            json.loads(snakemake.params.options),
