@@ -82,7 +82,7 @@ def test_parquet_bytes_do_not_depend_on_chunks(cfg, table, tmp_path):
 
 def test_a_chunk_job_imports_no_pandas_and_writes_the_files_of_the_batch(cfg, table, tmp_path):
     """A fresh interpreter running pipeline.run_chunk on chunks' rows, as a workflow job does, imports no
-    pandas; its files are, byte for byte, those the DataFrame path writes for the chunks, and those
+    pandas (nor pyarrow.compute, a twentieth of the job's start-up); its files are, byte for byte, those the DataFrame path writes for the chunks, and those
     pyarrow's own converters write for the same values (results.to_table: nulls, dictionaries)."""
     import json
     import subprocess
@@ -104,7 +104,7 @@ def test_a_chunk_job_imports_no_pandas_and_writes_the_files_of_the_batch(cfg, ta
         spec = json.load(open(sys.argv[1]))
         for job in spec["jobs"]:
             print(pipeline.run_chunk(job["rows"], spec["imu_models"], spec["options"], job["runs"], job["timeseries"]))
-        print([m for m in sys.modules if m == "pandas" or m.startswith("pandas.")])
+        print([m for m in sys.modules if m in ("pandas", "pyarrow.compute") or m.startswith("pandas.")])
     """
     done = subprocess.run([sys.executable, "-c", code, str(tmp_path / "jobs.json")], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-3000:]

@@ -12,7 +12,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from . import __version__, imu, metrics, units
@@ -85,9 +84,13 @@ def _validity(valid: np.ndarray):
     return None if valid.all() else pa.py_buffer(np.packbits(valid, bitorder="little"))
 
 
+def _as_list(values) -> list:
+    return values.tolist() if isinstance(values, np.ndarray) else list(values)    # a list iterates fastest
+
+
 def _text_array(values, name: str) -> pa.Array:
     """A string array of the str in ``values``, anything else null."""
-    values = values.tolist() if isinstance(values, np.ndarray) else list(values)    # a list iterates fastest
+    values = _as_list(values)
     n = len(values)
     valid = np.ones(n, dtype=bool)
     try:
@@ -124,8 +127,16 @@ def _array_of(values: np.ndarray, field: pa.Field) -> pa.Array:
         x = np.ascontiguousarray(values, dtype=kind)
         valid = ~np.isnan(x) if np.issubdtype(kind, np.floating) else np.ones(n, dtype=bool)
         return pa.Array.from_buffers(field.type, n, [_validity(valid), pa.py_buffer(x)])
-    text = _text_array(values, field.name)
-    return text.dictionary_encode().cast(field.type) if pa.types.is_dictionary(field.type) else text
+    if not pa.types.is_dictionary(field.type):
+        return _text_array(values, field.name)
+    # codes in the order each text first appears, as Array.dictionary_encode gives them (which would
+    # import pyarrow.compute, a twentieth of a chunk job's start-up)
+    memo: dict = {}
+    codes = np.fromiter((memo.setdefault(v, len(memo)) if isinstance(v, str) else -1 for v in _as_list(values)),
+                        dtype=np.int32, count=n)
+    valid = codes >= 0
+    indices = pa.Array.from_buffers(pa.int32(), n, [_validity(valid), pa.py_buffer(np.where(valid, codes, 0))])
+    return pa.DictionaryArray.from_arrays(indices, _text_array(list(memo), field.name))
 
 
 def table_of(arrays: dict, schema: pa.Schema) -> pa.Table:
@@ -454,6 +465,8 @@ def canonical_order(keys: pa.Table) -> np.ndarray:
     """Positions of the rows of ``keys`` (a table holding SORT_KEYS) in the canonical order of a consolidated
     file: SORT_KEYS ascending, text in code-point order (dictionary columns by their text, not their codes),
     missing values last, ties in their order in ``keys`` (Arrow's sort is stable)."""
+    import pyarrow.compute as pc
+
     return pc.sort_indices(_plain_text(keys, SORT_KEYS), sort_keys=[(c, "ascending") for c in SORT_KEYS]).to_numpy().astype(np.int64)
 
 
