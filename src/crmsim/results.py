@@ -243,14 +243,14 @@ def write_imu_file(truth, draw, path, field: str = "output"):
     The initial state (t = 0) is stored in the file's metadata under
     ``crmsim.initial_state`` (JSON): position, velocity, C_S2^n, rate, Earth model.
     """
+    import pandas as pd
+
     from .run import measured_increments
 
     mdth, mdv = measured_increments(truth, draw)
     C, s2p, s2r, s2y = _s2_attitude(truth)
     n = truth.n
     t = truth.t[1:]
-    import pandas as pd
-
     deg = 1.0 / units.DEG
     df = pd.DataFrame({
         "t": t,
@@ -297,9 +297,9 @@ def write_chunk(runs: pa.Table, timeseries: pa.Table, runs_path, timeseries_path
     """A chunk's two files (tables of RUNS_SCHEMA and TIMESERIES_SCHEMA, crmsim.batch.run_plan), each
     written atomically: the time series first, the runs file last, so that a runs file exists only when
     its chunk is complete (what resuming checks)."""
-    for table, schema in ((runs, RUNS_SCHEMA), (timeseries, TIMESERIES_SCHEMA)):
+    for table, schema, kind in ((runs, RUNS_SCHEMA, "runs"), (timeseries, TIMESERIES_SCHEMA, "time series")):
         if not table.schema.equals(schema):
-            raise ValueError(f"results: a chunk table of another schema than {'runs' if schema is RUNS_SCHEMA else 'time series'}")
+            raise ValueError(f"results: a {kind} table of another schema than the {kind} schema")
     write_table_atomic(timeseries, timeseries_path)
     write_table_atomic(runs, runs_path)
 
