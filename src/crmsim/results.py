@@ -155,15 +155,10 @@ def to_table(df: pd.DataFrame, schema: pa.Schema) -> pa.Table:
     missing = [f.name for f in schema if f.name not in df.columns]
     if missing:
         raise ValueError(f"results: missing columns {missing}")
-    cols = []
-    for f in schema:
-        col = df[f.name]
-        if pa.types.is_dictionary(f.type):
-            arr = pa.array(col.astype(str).to_numpy(), type=pa.string()).dictionary_encode()
-            arr = arr.cast(f.type)
-        else:
-            arr = pa.array(col.to_numpy(), type=f.type, from_pandas=True)
-        cols.append(arr)
+    values = frame_columns(df, schema)
+    cols = [pa.array(values[f.name], type=pa.string()).dictionary_encode().cast(f.type)
+            if pa.types.is_dictionary(f.type) else pa.array(values[f.name], type=f.type, from_pandas=True)
+            for f in schema]
     return pa.Table.from_arrays(cols, schema=schema)
 
 
