@@ -20,6 +20,11 @@ def _atomic_savefig(fig: Figure, path: Path, fmt: str, **kwargs) -> None:
     atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, **kwargs))
 
 
+def _layout_engine_on(fig: Figure) -> bool:
+    engine = fig.get_layout_engine()
+    return engine is not None and type(engine).__name__ != "PlaceHolderLayoutEngine"
+
+
 def freeze_layout(fig: Figure) -> Figure:
     """Compute the figure's (constrained) layout once and keep it.
 
@@ -27,38 +32,50 @@ def freeze_layout(fig: Figure) -> Figure:
     successive saves of one figure would differ in their last digits.  After this
     call the axes positions are fixed (set a layout engine again to re-enable it).
     """
-    engine = fig.get_layout_engine()
-    if engine is not None and type(engine).__name__ != "PlaceHolderLayoutEngine":
+    if _layout_engine_on(fig):
         fig.draw_without_rendering()
         fig.set_layout_engine("none")
     return fig
 
 
+def _save_frozen(fig: Figure, saves) -> None:
+    """Run ``saves`` (callables drawing the figure) in order with the layout frozen from the first draw on.
+
+    The first save's own draw computes the layout, which is then kept for the others: the same
+    frozen layout as :func:`freeze_layout` gives, without its extra draw (a third of the time of
+    saving a PNG and a PDF).  A figure whose layout is frozen already draws as it is.
+    """
+    first, *rest = saves
+    first()
+    if _layout_engine_on(fig):
+        fig.set_layout_engine("none")
+    for save in rest:
+        save()
+
+
 def save_figure(fig: Figure, stem_path, dpi: int = 150) -> list[Path]:
     """Write ``<stem>.png`` (dpi) and ``<stem>.pdf``, reproducibly; returns the two paths.
 
-    The layout is frozen first (:func:`freeze_layout`), svg.hashsalt is fixed and
-    the PDF carries no creation date, so saving the same figure twice, or the same
-    plot built again from the same data, gives identical bytes.  Files are written
-    atomically (temporary name + rename).
+    The layout is frozen at the PNG's draw (:func:`_save_frozen`), svg.hashsalt is
+    fixed and the PDF carries no creation date, so saving the same figure twice, or
+    the same plot built again from the same data, gives identical bytes.  Files are
+    written atomically (temporary name + rename).
     """
-    freeze_layout(fig)
     stem = Path(stem_path)
     if stem.suffix.lower() in (".png", ".pdf", ".svg"):
         stem = stem.with_suffix("")
     png, pdf = stem.parent / (stem.name + ".png"), stem.parent / (stem.name + ".pdf")
     with matplotlib.rc_context(_SAVE_RC):
-        _atomic_savefig(fig, png, "png", dpi=dpi, metadata={"Software": None})
-        _atomic_savefig(fig, pdf, "pdf", metadata={"CreationDate": None})
+        _save_frozen(fig, [lambda: _atomic_savefig(fig, png, "png", dpi=dpi, metadata={"Software": None}),
+                           lambda: _atomic_savefig(fig, pdf, "pdf", metadata={"CreationDate": None})])
     return [png, pdf]
 
 
 def figure_svg(fig: Figure) -> str:
     """The figure as a reproducible SVG string (for inline HTML reports; layout frozen as in save_figure)."""
-    freeze_layout(fig)
     buf = io.BytesIO()
     with matplotlib.rc_context(_SAVE_RC):
-        fig.savefig(buf, format="svg", metadata={"Date": None})
+        _save_frozen(fig, [lambda: fig.savefig(buf, format="svg", metadata={"Date": None})])
     return buf.getvalue().decode("utf-8")
 
 
