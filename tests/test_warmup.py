@@ -23,8 +23,22 @@ def test_compile_all_in_parallel_reports_every_group():
     assert all(isinstance(s, float) and s >= 0.0 for s in took.values())
 
 
+def test_a_warm_cache_loads_the_groups_here_without_starting_interpreters(monkeypatch):
+    warmup.compile_all(processes=2)                 # cold: compiled in processes of their own; warm: loaded
+    assert warmup.lanes_cached()
+
+    def no_process(name, **kwargs):
+        raise AssertionError(f"started an interpreter for the {name} group")
+
+    monkeypatch.setattr(warmup, "_group_process", no_process)
+    took = warmup.compile_all(processes=2)
+    assert set(took) == set(warmup.GROUPS) and all(s >= 0.0 for s in took.values())
+
+
 def test_a_failing_group_process_is_an_error(monkeypatch):
     # the child runs `python -m crmsim.warmup NAME`: an unknown group fails there, and the parent says which
+    # (a cold lane kernel is what sends the groups to interpreters of their own)
+    monkeypatch.setattr(warmup, "lanes_cached", lambda: False)
     monkeypatch.setattr(warmup, "GROUPS", {"lanes": lambda: 0.0, "no_such_group": lambda: 0.0})
     with pytest.raises(RuntimeError, match="no_such_group"):
         warmup.compile_all(processes=2)

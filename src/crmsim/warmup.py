@@ -76,21 +76,27 @@ _lanes_checked = False          # start_lanes_compile has looked at the cache on
 _lanes_ready = False            # run_lanes_from_cache has made sure of the cached kernel in this process
 
 
+def lanes_cached() -> bool:
+    """Whether this process holds, or numba's cache stores, the lane kernel for the types every run
+    passes it (those of ``_synthetic_truth``); nothing is loaded or compiled to find out."""
+    from . import run
+    from ._jit import in_cache
+    from .kernels import lanes as klanes
+
+    args, _ = run.lane_kernel_args(_synthetic_truth(), _synthetic_draws(), epoch_truth=False)
+    return in_cache(klanes.navigate_tiles, (*args, 0, 0))
+
+
 def start_lanes_compile() -> bool:
     """Where numba's cache lacks the lane kernel, start compiling it in a fresh process now, so that it
     compiles while this process builds its truths (the truth kernels compile here, side by side with
     it); ``run_lanes_from_cache`` waits for it.  For entry points that will navigate (a batch, a single
     run); True if a process was started."""
     global _lanes_process, _lanes_checked
-    from . import run
-    from ._jit import in_cache
-    from .kernels import lanes as klanes
-
     if _compiling_lanes or _lanes_checked:
         return False
     _lanes_checked = True
-    args, _ = run.lane_kernel_args(_synthetic_truth(), _synthetic_draws(), epoch_truth=False)
-    if in_cache(klanes.navigate_tiles, (*args, 0, 0)):
+    if lanes_cached():
         return False
     # its output is not read: a process that exits before it navigates (an error in its input) leaves the
     # compile to finish for the next one, and the child must not write to a pipe nobody reads any more
@@ -142,8 +148,14 @@ def compile_all(processes: int = 2) -> dict:
     group in a fresh interpreter of its own (``python -m crmsim.warmup GROUP``), up to ``processes`` at
     a time, so that this process holds no kernel it compiled itself (see ``run_lanes_from_cache``).
     Interpreters, not multiprocessing children: a spawned child re-runs the parent's main script, which
-    in a Snakemake job is the job itself."""
-    if processes <= 1:
+    in a Snakemake job is the job itself.
+
+    Where the cache holds the lane kernel already (a warm cache: every study after the first), the
+    groups run here whatever ``processes`` is: they then load rather than compile, which costs less
+    than starting an interpreter (a fresh interpreter importing the kernels takes about a second),
+    and this process compiles nothing of the lane group.  A truth group missing from such a cache
+    compiles here, as long as it would in a process of its own."""
+    if processes <= 1 or lanes_cached():
         return {name: f() for name, f in GROUPS.items()}
     names = list(GROUPS)
     took = {}
