@@ -261,17 +261,15 @@ def build_truth(trajectory: Trajectory, scheme: Scheme, rate_hz: float = DEFAULT
         seg_t0, v0, acc, att0, rate, bnd = tr.segment_arrays()
         n = sample_count(tr, rate_hz)
         kind = ktruth.KIND_SEGMENTS
-        vel = np.zeros((n + 1, 3))
-        pos = np.zeros((n + 1, 3))
+        flight = None
+        vel0 = np.zeros((1, 3))
     else:
         tr = trajectory
         seg_t0, v0, acc = np.zeros(2), np.zeros(1), np.zeros(1)
         att0, rate, bnd = np.zeros((1, 3)), np.zeros((1, 3)), np.zeros(0)
-        n, vel, pos, flight_time = _ballistic_samples(tr, rate_hz, duration, model)
-        vel = vel[: n + 1].copy()
-        pos = pos[: n + 1].copy()
+        n, *flight, flight_time = _ballistic_samples(tr, rate_hz, duration, model)
+        vel0 = flight[0][:1]
         kind = ktruth.KIND_BALLISTIC
-    att = np.zeros((n + 1, 3))
     enc = np.zeros((n + 1, 2))
     dth = np.zeros((n, 3))
     dv = np.zeros((n, 3))
@@ -280,14 +278,19 @@ def build_truth(trajectory: Trajectory, scheme: Scheme, rate_hz: float = DEFAULT
         bnd = np.unique(np.concatenate([bnd, switches]))
     _check_switch_density(bnd, h)
     motion = krec.Motion(kind, seg_t0, v0, acc, att0, rate, bnd, bp, pos0)
-    track_key = _TrackCache.key(motion, vel[:1], h, n, model, scheme.decoupled)
+    track_key = _TrackCache.key(motion, vel0, h, n, model, scheme.decoupled)
     track = _tracks.get(track_key)
     if track is None:
         rows = ktruth.TRACK_ROWS if kind == ktruth.KIND_SEGMENTS else ktruth.N_SAMPLE_ROWS
         samp = np.zeros((rows, n + 1))
+        att = np.zeros((n + 1, 3))
+        if flight is None:                 # a segment trajectory: the kernel computes them
+            vel, pos = np.zeros((n + 1, 3)), np.zeros((n + 1, 3))
+        else:                              # the flight's samples (its cache's arrays: copies)
+            vel, pos = (a[: n + 1].copy() for a in flight)
     else:
-        for dst, src in zip((att, vel, pos), track[:3]):
-            dst[...] = src
+        # copies of the kept track, allocated and filled at once: the truth's arrays are its caller's
+        att, vel, pos = (np.array(a) for a in track[:3])
         samp = track[3]
     ktruth.generate_truth(motion, h, n, model, krec.PlatformProgram(*prog_a, scheme.motor_a.ripple),
                           krec.PlatformProgram(*prog_b, scheme.motor_b.ripple), scheme.decoupled, track is not None,
