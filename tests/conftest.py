@@ -25,6 +25,36 @@ def pytest_sessionstart(session):
     from crmsim import warmup
 
     warmup.compile_all(processes=2)
+
+
+#: Modules whose tests run Snakemake studies (tens of seconds each): those reading the shared tiny study,
+#: and those with studies of their own.
+_ON_TINY_STUDY = ("tests/workflow/test_workflow.py", "tests/workflow/test_report_workflow.py")
+_OWN_STUDIES = ("tests/workflow/test_sequential_workflow.py", "tests/workflow/test_design_workflow.py",
+                "tests/workflow/test_beyond_workflow.py")
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """With workers, the studies first and the short tests last, so that the end of the run is short tests,
+    which the workers steal from each other, not one study that leaves the other worker idle.
+
+    pytest-xdist's worksteal hands the first half of the list to one worker and the rest to the other:
+    the tests on the shared tiny study open the first half and the studies of their own open the second,
+    so neither worker starts by waiting for the tiny study the other is running.  The order of the tests
+    within a module is kept."""
+    if not hasattr(config, "workerinput"):        # the workers' collections are what xdist schedules
+        return
+
+    def module(item):
+        return item.nodeid.split("::", 1)[0]
+
+    tiny = [i for i in items if module(i) in _ON_TINY_STUDY]
+    own = [i for i in items if module(i) in _OWN_STUDIES]
+    rest = [i for i in items if module(i) not in _ON_TINY_STUDY + _OWN_STUDIES]
+    cut = max(0, len(items) // 2 - len(tiny))
+    items[:] = tiny + rest[:cut] + own + rest[cut:]
+
+
 TEST_CONFIG = REPO / "config" / "test.yaml"
 
 
