@@ -105,3 +105,26 @@ def test_a_workflow_job_running_the_kernels_imports_no_compiler():
     """
     _run(code, env=dict(os.environ))
     assert _run(code, env=dict(os.environ)) == ["50 []"]
+
+
+def test_a_kernel_makes_its_cache_when_first_used_not_at_import(tmp_path):
+    """Importing the kernel modules makes none of their caches (each looks up and tries its folder); the
+    first call makes the called kernel's own, in the kernels' folder, and the next process loads from it."""
+    (tmp_path / "cachedmod.py").write_text(MODULE)
+    code = """
+        import sys
+        sys.path.insert(0, sys.argv[1])
+        import numba
+        import cachedmod
+        from crmsim import _jit
+        from crmsim.kernels import lanes, truth
+        made = lambda d: object.__getattribute__(d._cache, "_made") is not None
+        kernels = [v for m in (lanes, truth) for v in vars(m).values() if isinstance(v, numba.core.dispatcher.Dispatcher)]
+        print(len(kernels) > 20, sum(map(made, kernels)), made(cachedmod.kernel))
+        cachedmod.kernel(5)
+        print(made(cachedmod.kernel), cachedmod.kernel._cache.cache_path.startswith(_jit.KERNEL_CACHE_DIR + "/"),
+              sum(cachedmod.kernel.stats.cache_hits.values()))
+    """
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    assert _run(code, str(tmp_path), env=env) == ["True 0 False", "True True 0"]     # compiled and stored
+    assert _run(code, str(tmp_path), env=env) == ["True 0 False", "True True 1"]     # loaded

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import threading
 from pathlib import Path
 
 import numba
@@ -78,12 +79,43 @@ class _KernelCache(FunctionCache):
 _CACHE_HOOKS = all(hasattr(FunctionCache, name) for name in ("_guard_against_spurious_io_errors", "_load_overload"))
 
 
+class _LazyKernelCache:
+    """A kernel's :class:`_KernelCache`, made the first time the dispatcher (or :func:`in_cache`) uses it.
+
+    Making one looks up and tries its folder (directory checks and a test file), and the kernel modules
+    decorate about a hundred functions while a process calls a few of them: made at import, the caches
+    took about 40 ms of every process that imports the kernels (docs/performance.md, section 1).
+    Everything else is the made cache's: numba reads ``load_overload``, ``save_overload``, ``flush`` and
+    ``cache_path`` through this object as it would on the cache itself.
+    """
+
+    __slots__ = ("_py_func", "_made")
+
+    def __init__(self, py_func):
+        self._py_func = py_func
+        self._made = None
+
+    def _get(self) -> _KernelCache:
+        if self._made is None:
+            with _LAZY_LOCK:                  # a chunk's threads may reach a kernel's first call together
+                if self._made is None:
+                    with _kernel_cache():
+                        self._made = _KernelCache(self._py_func)
+        return self._made
+
+    def __getattr__(self, name):
+        return getattr(self._get(), name)
+
+
+_LAZY_LOCK = threading.Lock()
+
+
 def _with_kernel_cache(dispatcher):
     """``dispatcher`` caching through :class:`_KernelCache` in ``KERNEL_CACHE_DIR`` (what numba's
-    ``cache=True`` would do with its own cache class); a plain function (``NUMBA_DISABLE_JIT``) as it is."""
+    ``cache=True`` would do with its own cache class), the cache made when first used
+    (:class:`_LazyKernelCache`); a plain function (``NUMBA_DISABLE_JIT``) as it is."""
     if hasattr(dispatcher, "enable_caching"):
-        with _kernel_cache():
-            dispatcher._cache = _KernelCache(dispatcher.py_func)
+        dispatcher._cache = _LazyKernelCache(dispatcher.py_func)
     return dispatcher
 
 
