@@ -25,14 +25,14 @@ call them; a test that patches a name must patch it in the module that uses it.
 * :mod:`.timeseries`: the error envelopes over time (:func:`envelopes`, :func:`plot_error_envelopes`);
 * :mod:`.theory_compare`: theory against simulation across K;
 * :mod:`.beyond`: the error budget and the scheme comparison;
-* :mod:`.output`: :func:`save_figure`, :func:`figure_svg`, :func:`freeze_layout`, :func:`close`.
+* :mod:`.output`: :func:`save_figure`, :func:`figure_svg`, :func:`close`.
 """
 from __future__ import annotations
 
 from .beyond import plot_error_budget, plot_scheme_comparison
 from .k_study import (median_grid, plot_best_k_probability, plot_error_distribution, plot_median_heatmap,
                       plot_rate_dependence)
-from .output import close, figure_svg, freeze_layout, save_figure
+from .output import close, figure_svg, save_figure
 from .style import (GRAYS, HATCHES, K_AXIS_LABEL, LINESTYLES, LOG_SPAN, MARKERS, RATE_AXIS_LABEL, SEQUENTIAL_CMAP,
                     STYLE, TIME_AXIS_LABEL, new_figure, use_log_scale)
 from .theory_compare import plot_theory_vs_simulation
@@ -47,5 +47,5 @@ __all__ = [
     "plot_error_distribution", "plot_error_envelopes", "plot_median_heatmap", "plot_rate_dependence",
     "plot_scheme_comparison", "plot_theory_vs_simulation",
     # files
-    "close", "figure_svg", "freeze_layout", "save_figure",
+    "close", "figure_svg", "save_figure",
 ]

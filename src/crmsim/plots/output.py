@@ -1,5 +1,5 @@
 """Writing and releasing figures: PNG and PDF byte-for-byte reproducibly (:func:`save_figure`), an inline
-SVG for HTML reports (:func:`figure_svg`), the frozen layout both rely on, and :func:`close`."""
+SVG for HTML reports (:func:`figure_svg`), both with the layout frozen at their first draw, and :func:`close`."""
 from __future__ import annotations
 
 import io
@@ -20,34 +20,18 @@ def _atomic_savefig(fig: Figure, path: Path, fmt: str, **kwargs) -> None:
     atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, **kwargs))
 
 
-def _layout_engine_on(fig: Figure) -> bool:
-    engine = fig.get_layout_engine()
-    return engine is not None and type(engine).__name__ != "PlaceHolderLayoutEngine"
-
-
-def freeze_layout(fig: Figure) -> Figure:
-    """Compute the figure's (constrained) layout once and keep it.
-
-    matplotlib's constrained layout moves axes by ~1e-6 points on every draw, so
-    successive saves of one figure would differ in their last digits.  After this
-    call the axes positions are fixed (set a layout engine again to re-enable it).
-    """
-    if _layout_engine_on(fig):
-        fig.draw_without_rendering()
-        fig.set_layout_engine("none")
-    return fig
-
-
 def _save_frozen(fig: Figure, saves) -> None:
-    """Run ``saves`` (callables drawing the figure) in order with the layout frozen from the first draw on.
+    """Run ``saves`` (callables drawing the figure) in order, the layout frozen from the first draw on.
 
-    The first save's own draw computes the layout, which is then kept for the others: the same
-    frozen layout as :func:`freeze_layout` gives, without its extra draw (a third of the time of
-    saving a PNG and a PDF).  A figure whose layout is frozen already draws as it is.
+    matplotlib's constrained layout moves axes by ~1e-6 points on every draw, so successive saves of
+    one figure would differ in their last digits.  The first save's own draw computes the layout,
+    which the others and any later save then keep (set a layout engine again to re-enable it); a
+    figure whose layout is frozen already draws as it is.
     """
     first, *rest = saves
     first()
-    if _layout_engine_on(fig):
+    engine = fig.get_layout_engine()
+    if engine is not None and type(engine).__name__ != "PlaceHolderLayoutEngine":
         fig.set_layout_engine("none")
     for save in rest:
         save()
