@@ -82,8 +82,9 @@ def test_parquet_bytes_do_not_depend_on_chunks(cfg, table, tmp_path):
 
 def test_a_chunk_job_imports_no_pandas_and_writes_the_files_of_the_batch(cfg, table, tmp_path):
     """A fresh interpreter running pipeline.run_chunk on chunks' rows, as a workflow job does, imports no
-    pandas (nor pyarrow.compute, a twentieth of the job's start-up); its files are, byte for byte, those the DataFrame path writes for the chunks, and those
-    pyarrow's own converters write for the same values (results.to_table: nulls, dictionaries)."""
+    pandas (nor pyarrow.compute, a twentieth of the job's start-up); its files are, byte for byte, those
+    the DataFrame path writes for the chunks, and those pyarrow's own converters write for the same values
+    (results.to_table: nulls, dictionaries)."""
     import json
     import subprocess
     import sys

@@ -119,7 +119,8 @@ def test_a_kernel_makes_its_cache_when_first_used_not_at_import(tmp_path):
         from crmsim import _jit
         from crmsim.kernels import lanes, truth
         made = lambda d: object.__getattribute__(d._cache, "_made") is not None
-        kernels = [v for m in (lanes, truth) for v in vars(m).values() if isinstance(v, numba.core.dispatcher.Dispatcher)]
+        kernels = [v for m in (lanes, truth) for v in vars(m).values()
+                   if isinstance(v, numba.core.dispatcher.Dispatcher)]
         print(len(kernels) > 20, sum(map(made, kernels)), made(cachedmod.kernel))
         cachedmod.kernel(5)
         print(made(cachedmod.kernel), cachedmod.kernel._cache.cache_path.startswith(_jit.KERNEL_CACHE_DIR + "/"),
