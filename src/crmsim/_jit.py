@@ -84,7 +84,7 @@ class _LazyKernelCache:
 
     Making one looks up and tries its folder (directory checks and a test file), and the kernel modules
     decorate about a hundred functions while a process calls a few of them: made at import, the caches
-    took about 40 ms of every process that imports the kernels (docs/performance.md, section 1).
+    took about 40 ms of every process that imports the kernels (docs/performance.md, section 5).
     Everything else is the made cache's: numba reads ``load_overload``, ``save_overload``, ``flush`` and
     ``cache_path`` through this object as it would on the cache itself.
     """

@@ -434,7 +434,7 @@ def _navigate_tiles(args: tuple) -> None:
 
     Handed out one at a time, not split evenly in advance: on a shared host one core is often slower
     than the other for a while, and an even split makes the call wait for it (docs/performance.md,
-    section 1).  A tile's result does not depend on its thread, so neither does the call's.
+    section 5).  A tile's result does not depend on its thread, so neither does the call's.
     """
     import numba
 
