@@ -129,3 +129,85 @@ def test_a_kernel_makes_its_cache_when_first_used_not_at_import(tmp_path):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     assert _run(code, str(tmp_path), env=env) == ["True 0 False", "True True 0"]     # compiled and stored
     assert _run(code, str(tmp_path), env=env) == ["True 0 False", "True True 1"]     # loaded
+
+
+
+PAUSE = '''
+import gc
+
+import numba
+import numpy as np
+from numba.core import event
+
+from crmsim._jit import njit
+
+starts = []
+
+
+class Probe(event.Listener):
+    """Registered after crmsim's listener, so it sees each compile once crmsim's has acted on it."""
+
+    def on_start(self, e):
+        starts.append((e.data["dispatcher"].py_func.__name__, gc.isenabled()))
+
+    def on_end(self, e):
+        pass
+
+
+event.register("numba:compile", Probe())
+
+
+@njit(cache=False)
+def inner(x):
+    return np.sin(x) * 2.0 + x ** 2
+
+
+@njit(cache=False)
+def kernel(n):
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = inner(0.1 * i)
+    return out
+
+
+@numba.njit
+def other(n):
+    return np.cumsum(np.arange(n) * 0.5)
+
+
+@njit(cache=False)
+def wrong(x):
+    return x.no_such_attribute
+
+
+def compiled(call, names):
+    starts.clear()
+    call()
+    return [s for s in starts if s[0] in names], gc.isenabled()
+
+
+print("kernel", *compiled(lambda: kernel(8), ("kernel", "inner")))
+print("other", *compiled(lambda: other(8), ("other",)))
+try:
+    wrong(1.0)
+except numba.core.errors.TypingError:
+    print("error", gc.isenabled())
+gc.disable()
+
+
+@njit(cache=False)
+def later(n):
+    return n + 1
+
+
+later(1)
+print("left off", gc.isenabled())
+'''
+
+
+def test_kernels_compile_with_the_collector_paused_and_it_resumes_after():
+    # Paused through the kernel's compile and its callee's, not for other code's numba function; on
+    # again after a compile, a failed one too; and left off where the caller had turned it off.
+    lines = _run(PAUSE, env=dict(os.environ))
+    assert lines == ["kernel [('kernel', False), ('inner', False)] True",
+                     "other [('other', True)] True", "error True", "left off False"], lines

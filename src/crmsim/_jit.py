@@ -10,11 +10,13 @@ only ``SAFE_FASTMATH``.
 from __future__ import annotations
 
 import contextlib
+import gc
 import hashlib
 import threading
 from pathlib import Path
 
 import numba
+from numba.core import event as numba_event
 from numba.core.caching import FunctionCache
 from numba.core.runtime import rtsys
 
@@ -119,14 +121,54 @@ def _with_kernel_cache(dispatcher):
     return dispatcher
 
 
+class _CollectorPausedWhileCompiling(numba_event.Listener):
+    """CPython's cyclic garbage collector paused while numba compiles a crmsim kernel, callees included.
+
+    numba's compiler makes millions of short-lived objects (IR, types, LLVM IR values), and the collector,
+    started by allocation counts, walks them again and again while finding little to free: paused, either
+    kernel group's cold compile takes about a tenth less time, for 110-160 MB more peak memory while it
+    runs (docs/performance.md, section 4).  The collector resumes, if it was on, when the outermost
+    compile ends, by an error too (numba's compile event ends in a ``finally``).  Compiles hold numba's
+    global compiler lock, so the events of a process nest one compile inside the other; compiles of
+    other code's numba functions are left as they are unless a kernel's compile calls them.
+    """
+
+    def __init__(self):
+        self._depth = 0
+        self._resume = False
+
+    def on_start(self, event):
+        if not self._depth:
+            dispatcher = (event.data or {}).get("dispatcher")
+            if not getattr(dispatcher, "_crmsim_kernel", False):
+                return
+            self._resume = gc.isenabled()
+            gc.disable()
+        self._depth += 1
+
+    def on_end(self, event):
+        if not self._depth:
+            return
+        self._depth -= 1
+        if not self._depth and self._resume:
+            gc.enable()
+
+
+_COLLECTOR_PAUSE = _CollectorPausedWhileCompiling()
+numba_event.register("numba:compile", _COLLECTOR_PAUSE)
+
+
 def njit(*args, **kwargs):
-    """``numba.njit`` with crmsim's defaults (see module docstring), cached in ``KERNEL_CACHE_DIR``."""
+    """``numba.njit`` with crmsim's defaults (see module docstring), cached in ``KERNEL_CACHE_DIR``, compiled
+    with the garbage collector paused (:class:`_CollectorPausedWhileCompiling`)."""
     opts = dict(_DEFAULTS)
     opts.update(kwargs)
     cache = opts.pop("cache")
 
     def decorate(func):
         dispatcher = numba.njit(**opts)(func)
+        if hasattr(dispatcher, "py_func"):              # a dispatcher, not NUMBA_DISABLE_JIT's plain function
+            dispatcher._crmsim_kernel = True
         return _with_kernel_cache(dispatcher) if cache else dispatcher
 
     if args and callable(args[0]) and len(args) == 1 and not kwargs:
