@@ -160,10 +160,18 @@ numba_event.register("numba:compile", _COLLECTOR_PAUSE)
 
 def njit(*args, **kwargs):
     """``numba.njit`` with crmsim's defaults (see module docstring), cached in ``KERNEL_CACHE_DIR``, compiled
-    with the garbage collector paused (:class:`_CollectorPausedWhileCompiling`)."""
+    with the garbage collector paused (:class:`_CollectorPausedWhileCompiling`).
+
+    ``python_callable=False`` marks a function that only other kernels call: numba then builds none of
+    the wrappers through which Python (and first-class function values) would call it, a few per cent of
+    a cold compile (docs/performance.md, section 4).  Calling such a function from Python raises numba's
+    error; what kernels compile from it is the same.
+    """
     opts = dict(_DEFAULTS)
     opts.update(kwargs)
     cache = opts.pop("cache")
+    if not opts.pop("python_callable", True):
+        opts.update(no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
     def decorate(func):
         dispatcher = numba.njit(**opts)(func)

@@ -51,7 +51,7 @@ EP_GM_A_SIG = 5     # m/s^2
 N_EP = 6
 
 
-@njit
+@njit(python_callable=False)
 def run_errors(Cbn_true, Cbn_nav, att_true, vel_true, pos_true, vel_nav, pos_nav, e, E, eul):
     """Fill e[0:NQ] with the navigation errors at one epoch (SI); E (3x3), eul (3) are scratch."""
     mat_mul_nt(Cbn_nav, Cbn_true, E)
@@ -118,7 +118,7 @@ def noise_setup(ep):
     return gphi, gsig, aphi, asig, g_drive, a_drive, has_white, has_gm
 
 
-@njit
+@njit(python_callable=False)
 def init_gauss_markov(rng_state, z, gsig, asig, gm_g, gm_a):
     """Start the Gauss-Markov biases in their stationary distribution."""
     fill_normals(rng_state, z, 6)

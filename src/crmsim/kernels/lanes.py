@@ -190,7 +190,7 @@ def load9(W, row, j):
             W[(row + 8) * L + j])
 
 
-@njit
+@njit(python_callable=False)
 def _three_words(s0, s1, s2, s3):
     """Three xoshiro256** steps from the state (s0..s3): (w0, w1, w2, s0, s1, s2, s3)."""
     w0, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
@@ -274,37 +274,37 @@ def lane_normals12(U, F, row_a, row_b):
 # takes the uint64 view and derives the float view from it, so the compiler sees one object and
 # constant rows, and vectorises the lane loops. Per sample a stream gives white 6, then Gauss-Markov 6;
 # an epoch of two samples draws both samples' normals in calls of twelve.
-@njit(fastmath={"contract"})
+@njit(fastmath={"contract"}, python_callable=False)
 def _normals_white_1(U, F):
     lane_normals6(U, F, R_Z)
 
 
-@njit(fastmath={"contract"})
+@njit(fastmath={"contract"}, python_callable=False)
 def _normals_gm_1(U, F):
     lane_normals6(U, F, R_Z + 6)
 
 
-@njit(fastmath={"contract"})
+@njit(fastmath={"contract"}, python_callable=False)
 def _normals_white_12(U, F):
     lane_normals12(U, F, R_Z, R_Z + Z_PER_SAMPLE)
 
 
-@njit(fastmath={"contract"})
+@njit(fastmath={"contract"}, python_callable=False)
 def _normals_gm_12(U, F):
     lane_normals12(U, F, R_Z + 6, R_Z + Z_PER_SAMPLE + 6)
 
 
-@njit(fastmath={"contract"})
+@njit(fastmath={"contract"}, python_callable=False)
 def _normals_both_1(U, F):
     lane_normals12(U, F, R_Z, R_Z + 6)
 
 
-@njit(fastmath={"contract"})
+@njit(fastmath={"contract"}, python_callable=False)
 def _normals_both_2(U, F):
     lane_normals12(U, F, R_Z + Z_PER_SAMPLE, R_Z + Z_PER_SAMPLE + 6)
 
 
-@njit
+@njit(python_callable=False)
 def draw_epoch_normals(U, F, has_white, has_gm, two):
     """This epoch's normals of every lane, in each stream's order (see above); rows R_Z..
     (F: float32[6 * LANES] scratch)."""
@@ -364,7 +364,7 @@ def _load_tile(lane_draw, Mg, bg, Ma, ba, ep, rng_states, W, U):
             U[(R_S + w) * L + j] = rng_states[d, w]
 
 
-@njit
+@njit(python_callable=False)
 def evaluation_samples(n, err_every, ts_every):
     """The last sample k of every evaluation epoch (statistics or time series due), in order (int64)."""
     ks = np.empty(n // 2 + 2, dtype=np.int64)
@@ -413,7 +413,7 @@ def error_epoch_truth(att, vel, pos, enc_nav, enc_model, n, err_every, ts_every)
     return ET
 
 
-@njit(fastmath={"contract"})
+@njit(fastmath={"contract"}, python_callable=False)
 def _noisy_encoder_csb(U, ENC, alpha, beta, enc_model, Csb):
     """C_S2^b of every lane (rows R_CSB of the work buffer, ``U`` its uint64 view) from the encoder
     readings alpha, beta (rad) plus each lane's encoder noise (streams ENC[j], advanced; Csb: scratch).
@@ -428,7 +428,7 @@ def _noisy_encoder_csb(U, ENC, alpha, beta, enc_model, Csb):
                 W[(R_CSB + 3 * r + c) * L + j] = Csb[r, c]
 
 
-@njit(fastmath={"contract"})
+@njit(fastmath={"contract"}, python_callable=False)
 def _lane_errors(U, ET, e):
     """The fifteen errors of every lane at error epoch e (rows R_EQ..; R_OK: the series forms hold),
     from the lanes' state and C_S2^b (rows X_*, R_CSB of the work buffer, ``U`` its uint64 view) and the
@@ -507,7 +507,7 @@ def _lane_errors(U, ET, e):
         W[(R_EQ + 14) * L + j] = math.sqrt(dpE * dpE + dpN * dpN + dpU * dpU)
 
 
-@njit(fastmath={"contract"})
+@njit(fastmath={"contract"}, python_callable=False)
 def _lane_statistics(U, t_k, div_bound_m):
     """Fold the errors of this epoch (rows R_EQ..) into the statistics of every lane of the tile, stop the
     lanes that diverged (status, stop time t_k); the number of lanes still active.  Out of line, as

@@ -56,12 +56,12 @@ STATE_WORDS = 4     # one xoshiro256** stream
 
 # the stream's step is a plain njit function like the arithmetic below: LLVM inlines it, and numba-level
 # inlining would type its body again at each of the lane kernel's call sites
-@njit
+@njit(python_callable=False)
 def _rotl(x, k):
     return (x << np.uint64(k)) | (x >> np.uint64(64 - k))
 
 
-@njit
+@njit(python_callable=False)
 def xoshiro_step(s0, s1, s2, s3):
     """One xoshiro256** step on a state held in four scalars: (64 random bits, new s0..s3)."""
     result = _rotl(s1 * np.uint64(5), 7) * np.uint64(9)
@@ -114,7 +114,7 @@ _TWO24 = np.uint64(1 << 24)
 # horner, neg_log_unit, sincos_turn and normal_pair_from_halves are plain njit functions, not numba-inlined:
 # LLVM still inlines them where they are called (the lane loop vectorises), while numba-level inlining
 # would type their bodies again at every call site and lengthen the lane kernel's compile
-@njit
+@njit(python_callable=False)
 def horner(x, coeffs):
     """sum coeffs[i] x^(n-1-i) by Horner's rule in float32 fused multiply-adds (coeffs: a constant tuple)."""
     p = coeffs[0]
@@ -170,7 +170,7 @@ def sincos_turn(a):
     return (-s1 if flip else s1), (-c1 if flip else c1)
 
 
-@njit
+@njit(python_callable=False)
 def normal_pair_from_halves(k, a):
     """(r cos theta, r sin theta) in float32 from a word's upper half k and lower half a (both as uint64)."""
     r = np.sqrt(_TWO * neg_log_unit(k))
@@ -178,7 +178,7 @@ def normal_pair_from_halves(k, a):
     return r * c, r * s
 
 
-@njit
+@njit(python_callable=False)
 def normal_pair_from_word(w):
     """Two independent N(0, 1), as float64, from one uint64 word (Box-Muller, see the module docstring)."""
     zc, zs = normal_pair_from_halves(w >> np.uint64(32), w & _LOW32)

@@ -303,7 +303,7 @@ def _sensor_trig(ct, st, cg, sg, cp, sp, dth, dga, dps, vE, vN, vU, aE, aN, aU,
     return wsx, wsy, wsz, fsx, fsy, fsz
 
 
-@njit
+@njit(python_callable=False)
 def split_pieces(bnd, h, n):
     """The quadrature pieces: sample intervals [k h, (k + 1) h] cut at the interior times ``bnd`` (s, sorted).
 
@@ -486,7 +486,7 @@ def _block_programs(prog_a, prog_b, i_a, i_b, t_first, t_last):
     return i_a, i_b, fast
 
 
-@njit
+@njit(python_callable=False)
 def _piece_inputs(motion, prog_a, prog_b, decoupled, gamma0, h, piece_k, piece_t0, piece_t1, p0, m, idx, blk):
     """Step 1 for pieces p0 .. p0 + m - 1 (columns 0 .. m - 1 of the _ANG and _PIN rows of ``blk``).
 
@@ -530,7 +530,7 @@ def _piece_inputs(motion, prog_a, prog_b, decoupled, gamma0, h, piece_k, piece_t
                    _program_row(pb_t0, pb_th0, pb_w0, pb_acc, rip_b, idx[2]))
 
 
-@njit
+@njit(python_callable=False)
 def _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, piece_k, piece_t0, piece_t1, p0, m,
                      blk, idx, state, out, samp, use_libm, track_given):
     """Step 3 of a segment trajectory: RK4 positions over pieces p0 .. p0 + m - 1, and at each sample
@@ -610,7 +610,7 @@ def _segment_samples(motion, prog_a, prog_b, decoupled, gamma0, model, piece_k, 
     _put_sample_cols(piece_k, p0, m, blk, samp, enc, True)
 
 
-@njit
+@njit(python_callable=False)
 def _put_sample_cols(piece_k, p0, m, blk, samp, enc, earth_terms):
     """Copy the platform angles (and, if ``earth_terms``, the Earth terms) of the block's columns that
     end a sample interval to that sample."""
@@ -642,7 +642,7 @@ def _encoder_angles(pa, pb, decoupled, gamma0, t, gamma):
     return (al_p - (gamma - gamma0) if decoupled else al_p), be_p
 
 
-@njit
+@njit(python_callable=False)
 def _encoder_cols(prog_a, prog_b, decoupled, gamma0, piece_t1, p0, m, idx, blk):
     """The true platform angles at the end of each piece of the block (rows _EENC, _EENC + 1), the roll
     from row _EANG + 2; idx[4], idx[5]: running program indices (a piece's end is its sample's time
@@ -717,7 +717,7 @@ def _ballistic_samples(motion, prog_a, prog_b, decoupled, gamma0, model, h, n, i
                       t, euler[1], enc, k)
 
 
-@njit
+@njit(python_callable=False)
 def _gather_samples(piece_k, p0, m, samp, rows, blk):
     """Rows _PK + 2 j and _PK + 2 j + 1 of column c = samp[j, k], samp[j, k + 1] (k: the interval of
     piece p0 + c; j < rows).  The node passes then read the block without indirection, which lets
@@ -746,7 +746,7 @@ def _one_piece_each(piece_k, p0, m):
     return piece_k[p0 + m - 1] - piece_k[p0] == m - 1
 
 
-@njit
+@njit(python_callable=False)
 def _add_nodes(piece_k, p0, m, blk, dth, dv):
     """Add the weighted node values of the block's pieces to their intervals' increments, node by node
     in time order (one running sum per interval, the same additions whichever loop does them)."""
@@ -829,7 +829,7 @@ def _put_node(q, c, w, wsx, wsy, wsz, fsx, fsy, fsz, blk):
     blk[(_POUT + 6 * q + 5) * _W + c] = w * fsz
 
 
-@njit
+@njit(python_callable=False)
 def _segment_nodes(h, m, blk):
     """Step 4 of a segment trajectory: rate and specific force in S2 at the three nodes q of each piece,
     times the Gauss-Legendre weights: rows _POUT + 6 q + (0, 1, 2) (rad) and + (3, 4, 5) (m/s).
@@ -882,7 +882,7 @@ def _ballistic_node(q, xq, wq, c, h, inv_h, kdrag, blk):
     _put_node(q, c, blk[(_PIN + _P_HALF) * _W + c] * wq, wsx, wsy, wsz, fsx, fsy, fsz, blk)
 
 
-@njit
+@njit(python_callable=False)
 def _ballistic_nodes(h, kdrag, m, blk):
     """Step 4 of a ballistic flight (see _segment_nodes): velocity from the Hermite interpolant of the
     flight, attitude along it, drag with the air density linear between the samples (kdrag = 0: none)."""
