@@ -1,9 +1,15 @@
 """Ahead-of-time compilation (crmsim.warmup): the synthetic truth the lane kernel is compiled for has the
 types a real truth has, so the compiled code is the code every run loads; the groups compile in parallel."""
+import fcntl
+import os
+import subprocess
+import sys
+import time
+
 import numba
 import pytest
 
-from crmsim import platform, run, trajectory, warmup
+from crmsim import _jit, platform, run, trajectory, warmup
 
 ARRAYS = ("att", "vel", "pos", "enc", "dth", "dv")
 
@@ -135,3 +141,20 @@ def test_every_kernel_caches_in_a_folder_named_after_all_kernel_sources(tmp_path
     with open(copy / "kernels" / "rng.py", "a") as f:
         f.write("# one more line\n")
     assert _jit._kernel_sources_digest() != before
+
+
+def test_a_lane_compile_waits_while_another_process_holds_the_lane_lock():
+    # The suite's cache holds the lane kernel (compiled above), so the child only loads it: it may finish
+    # only once this process has let go of the lock, and the seconds it reports include the wait.
+    warmup.compile_all(processes=2)
+    os.makedirs(_jit.KERNEL_CACHE_DIR, exist_ok=True)
+    hold = 4.0
+    with open(os.path.join(_jit.KERNEL_CACHE_DIR, "lanes.lock"), "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        child = subprocess.Popen([sys.executable, "-m", "crmsim.warmup", "lanes"], stdout=subprocess.PIPE,
+                                 text=True)
+        time.sleep(hold)
+        still_waiting = child.poll() is None
+    out, _ = child.communicate(timeout=120)
+    assert still_waiting, "the lane compile did not wait for the lock"
+    assert child.returncode == 0 and float(out.split()[-1]) >= hold - 0.5, out

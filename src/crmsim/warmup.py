@@ -17,6 +17,7 @@ it was loaded (docs/performance.md, section 4).
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
@@ -56,17 +57,44 @@ def _synthetic_draws():
     return [imu.draw_imu(spec, 0, d) for d in range(2)]
 
 
+@contextlib.contextmanager
+def _one_lanes_compile_at_a_time():
+    """An exclusive lock on ``lanes.lock`` in the kernels' cache folder while the lane kernel compiles.
+
+    Several processes may find the lane kernel missing at once (a workflow's DAG build has started one
+    compile, and its ``compile_kernels`` job starts another; two batches on a cold cache): each would
+    spend the whole compile on the same machine code.  Under this lock the first compiles, and the others,
+    once it is theirs, load what it stored.  Where the folder cannot be made or locks are not available
+    (no ``fcntl``), compiles go on side by side as before.
+    """
+    from ._jit import KERNEL_CACHE_DIR
+
+    try:
+        import fcntl
+
+        os.makedirs(KERNEL_CACHE_DIR, exist_ok=True)
+        lock = open(os.path.join(KERNEL_CACHE_DIR, "lanes.lock"), "a")
+    except (ImportError, OSError):
+        yield
+        return
+    with lock:                              # closing the file releases the lock, by an error too
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        yield
+
+
 def compile_lanes() -> float:
-    """Compile the lane navigation kernel (batch and single runs) in this process; seconds taken."""
+    """Compile the lane navigation kernel (batch and single runs) in this process, or load it where another
+    process compiled it while this one waited (``_one_lanes_compile_at_a_time``); seconds taken."""
     from . import run
 
     global _compiling_lanes
     t0 = time.perf_counter()
-    _compiling_lanes = True
-    try:
-        run.navigate_draws(_synthetic_truth(), _synthetic_draws())
-    finally:
-        _compiling_lanes = False
+    with _one_lanes_compile_at_a_time():
+        _compiling_lanes = True
+        try:
+            run.navigate_draws(_synthetic_truth(), _synthetic_draws())
+        finally:
+            _compiling_lanes = False
     return time.perf_counter() - t0
 
 

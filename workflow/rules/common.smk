@@ -9,6 +9,7 @@ from crmsim import pipeline as _pipeline
 from crmsim import preflight as _preflight
 from crmsim import results as _results
 from crmsim import sequential as _sequential
+from crmsim import warmup as _warmup
 from crmsim.errors import ConfigError as _ConfigError
 from crmsim.fileio import load_yaml_mapping as _load_yaml_mapping
 from crmsim.report import canonical_json as _canonical_json
@@ -25,6 +26,9 @@ def _strict_config():
     return raw
 
 
+# on a cold cache the lane kernel compiles in a process of its own from here on, while the plans' checks
+# compile the truth kernels in this one (as `crmsim batch` does); compile_kernels then finds it done
+_warmup.start_lanes_compile()
 # the same validation as `crmsim batch`, with every study's chunked plan, before the DAG has a job
 try:
     CONFIG, PLANS = _preflight.study_plans(_strict_config())
