@@ -55,6 +55,22 @@ def test_forked_map_raises_a_tasks_error():
         process.forked_map(task, 4, processes=2)
 
 
+@pytest.mark.skipif(process.fork_processes(2, 2) == 1, reason="forked_map runs in this process here")
+def test_forked_workers_inherit_the_heap_frozen_and_the_parent_gets_it_back_as_it_was():
+    gc.unfreeze()
+    try:
+        inherited = {"rows": list(range(1000))}
+        out = process.forked_map(lambda i: (gc.get_freeze_count(), len(inherited["rows"])), 2, processes=2)
+        assert all(frozen > 1000 and n == 1000 for frozen, n in out), out
+        assert gc.get_freeze_count() == 0         # thawed: the parent's later collections see its heap again
+        process.freeze_heap()                     # a process that froze its heap itself keeps it frozen
+        frozen = gc.get_freeze_count()
+        process.forked_map(lambda i: i, 2, processes=2)
+        assert gc.get_freeze_count() >= frozen
+    finally:
+        gc.unfreeze()
+
+
 def test_fork_processes_one_per_item_at_most_and_one_without_fork(monkeypatch):
     assert process.fork_processes(8, 3) == 3
     assert process.fork_processes(0, 3) == 1

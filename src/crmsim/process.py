@@ -66,11 +66,18 @@ def forked_map(task: Callable[[int], object], n_items: int, processes: int = 1) 
     from concurrent.futures import ProcessPoolExecutor
 
     _FORKED_TASK = task
+    # The heap is frozen while the workers run: a worker's collections would otherwise walk, and write to,
+    # every object it inherited (pandas, matplotlib, the study's tables), copying their pages from the
+    # parent. Thawed again afterwards unless the process had frozen it itself (freeze_heap).
+    thaw = gc.get_freeze_count() == 0
+    gc.freeze()
     try:
         with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork")) as pool:
             return list(pool.map(_run_forked, range(n_items)))
     finally:
         _FORKED_TASK = None
+        if thaw:
+            gc.unfreeze()
 
 
 def share_out(task, n: int, threads: int) -> None:
