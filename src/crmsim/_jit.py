@@ -126,8 +126,8 @@ class _CollectorPausedWhileCompiling(numba_event.Listener):
 
     numba's compiler makes millions of short-lived objects (IR, types, LLVM IR values), and the collector,
     started by allocation counts, walks them again and again while finding little to free: paused, either
-    kernel group's cold compile takes about a tenth less time, for 110-160 MB more peak memory while it
-    runs (docs/performance.md, section 4).  The collector resumes, if it was on, when the outermost
+    kernel group's cold compile takes about a tenth less time, for about 100-140 MB more peak memory
+    while it runs (docs/performance.md, section 4).  The collector resumes, if it was on, when the outermost
     compile ends, by an error too (numba's compile event ends in a ``finally``).  Compiles hold numba's
     global compiler lock, so the events of a process nest one compile inside the other; compiles of
     other code's numba functions are left as they are unless a kernel's compile calls them.
