@@ -131,7 +131,6 @@ def test_a_kernel_makes_its_cache_when_first_used_not_at_import(tmp_path):
     assert _run(code, str(tmp_path), env=env) == ["True 0 False", "True True 1"]     # loaded
 
 
-
 PAUSE = '''
 import gc
 

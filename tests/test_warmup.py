@@ -146,8 +146,7 @@ def test_every_kernel_caches_in_a_folder_named_after_all_kernel_sources(tmp_path
 def test_a_lane_compile_waits_while_another_process_holds_the_lane_lock():
     # The suite's cache holds the lane kernel (compiled above), so the child only loads it: it may finish
     # only once this process has let go of the lock, and the seconds it reports include the wait.
-    warmup.compile_all(processes=2)
-    os.makedirs(_jit.KERNEL_CACHE_DIR, exist_ok=True)
+    warmup.compile_all(processes=2)                 # the cache folder, and the lane kernel in it
     hold = 4.0
     with open(os.path.join(_jit.KERNEL_CACHE_DIR, "lanes.lock"), "a") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
